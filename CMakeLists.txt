@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.21)
+project(tetvr VERSION 0.1.0 LANGUAGES CXX)
+
+option(TETVR_BUILD_TESTS "Build the tests" ON)
+option(TETVR_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(TetvrWarnings)
+include(TetvrSanitizers)
+
+find_package(MPI REQUIRED COMPONENTS CXX)
+find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(nlohmann_json 3.9 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(pugixml REQUIRED)
+
+add_subdirectory(src)
+add_subdirectory(apps/tetvr)
+if(TETVR_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+add_subdirectory(bench)
+
+include(CMakePackageConfigHelpers)
+install(TARGETS tetvr tetvr_cli EXPORT tetvrTargets
+        ARCHIVE DESTINATION lib RUNTIME DESTINATION bin)
+install(DIRECTORY include/tetvr DESTINATION include)
+install(EXPORT tetvrTargets NAMESPACE tetvr:: DESTINATION lib/cmake/tetvr)
+configure_package_config_file(cmake/tetvrConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/tetvrConfig.cmake INSTALL_DESTINATION lib/cmake/tetvr)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tetvrConfig.cmake DESTINATION lib/cmake/tetvr)

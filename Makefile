@@ -1,0 +1,41 @@
+# The README's two commands: `make demo` and `make test`. Both install what is
+# missing (apt-get), configure, build and run. `make` alone builds build/tetvr.
+BUILD ?= build
+JOBS ?= $(shell nproc)
+export OMPI_ALLOW_RUN_AS_ROOT=1
+export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+
+.PHONY: all deps configure build demo test test-asan bench clean format
+
+all: build
+
+deps:
+	@./scripts/install-deps.sh
+
+$(BUILD)/build.ninja:
+	@$(MAKE) --no-print-directory deps
+	cmake --preset release
+
+configure: $(BUILD)/build.ninja
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	$(BUILD)/tetvr generate wing --cells 200000 --out $(BUILD)/demo_wing.vtu
+	$(BUILD)/tetvr render $(BUILD)/demo_wing.vtu --view iso --size 800x600 --out demo.png --stats $(BUILD)/demo_stats.json
+	@echo "wrote demo.png"
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+test-asan: deps
+	cmake --preset asan
+	cmake --build build-asan -j $(JOBS) --target tetvr_unit_tests
+	cd build-asan && ctest --output-on-failure -j $(JOBS) -L unit
+
+bench: build
+	./bench/run_bench.sh
+
+clean:
+	rm -rf $(BUILD) build-asan

@@ -1,0 +1,15 @@
+// The tetvr subcommands: one file each.
+#pragma once
+#include <CLI/CLI.hpp>
+
+namespace tetvr::cli {
+
+void addRender(CLI::App& app);
+void addInfo(CLI::App& app);
+void addGenerate(CLI::App& app);
+void addDiff(CLI::App& app);
+
+// Parses "WxH".
+void parseSize(const std::string& s, int& w, int& h);
+
+}  // namespace tetvr::cli

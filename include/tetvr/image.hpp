@@ -1,0 +1,34 @@
+// A float RGBA image, premultiplied, row 0 at the top; PNG and NPY output.
+#pragma once
+#include <array>
+#include <string>
+#include <vector>
+
+namespace tetvr {
+
+struct Image {
+  int width = 0, height = 0;
+  std::vector<float> rgba;  // height * width * 4
+  Image() = default;
+  Image(int w, int h) : width(w), height(h), rgba(size_t(w) * size_t(h) * 4, 0.0f) {}
+  float* pixel(int x, int y) { return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4]; }
+  const float* pixel(int x, int y) const { return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4]; }
+};
+
+// 8-bit PNG of the image composited over `background`.
+void writePng(const std::string& path, const Image& img, const std::array<double, 3>& background);
+// 8-bit RGB PNG from raw bytes (for difference images and charts).
+void writePngRgb(const std::string& path, int width, int height, const std::vector<unsigned char>& rgb);
+// NPY float32, shape (H, W, 4): the premultiplied RGBA of the volume alone.
+void writeNpy(const std::string& path, const Image& img);
+Image readNpy(const std::string& path);
+
+struct ImageDiff {
+  double maxAbs = 0, meanAbs = 0, psnr = 0, rmse = 0;
+  size_t pixelsOver = 0;  // pixels with an error above the threshold given to diffImages
+};
+ImageDiff diffImages(const Image& a, const Image& b, double threshold = 0.0);
+// A false-colour picture of |a - b| (max over channels), scaled so `scale` is white.
+void writeDiffPng(const std::string& path, const Image& a, const Image& b, double scale);
+
+}  // namespace tetvr

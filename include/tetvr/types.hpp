@@ -1,0 +1,38 @@
+// Plain data types that travel between ranks: a mesh node, a tetrahedral cell
+// and a ray segment. Their sizes are part of the wire format and asserted.
+#pragma once
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+namespace tetvr {
+
+// A mesh node: position and the scalar being rendered (16 bytes, as in the paper).
+struct Node {
+  float x, y, z, s;
+};
+static_assert(sizeof(Node) == 16, "Node goes on the wire: 16 bytes");
+
+// A tetrahedron: four node indices, positively oriented (16 bytes).
+struct Cell {
+  uint32_t v[4];
+};
+static_assert(sizeof(Cell) == 16, "Cell goes on the wire: 16 bytes");
+
+// A ray segment: the part of one pixel's ray inside one cell (or a merged run of
+// cells), with its premultiplied colour and opacity already integrated.
+struct RaySegment {
+  uint32_t pixel;     // global pixel index y * width + x
+  float zin, zout;    // entry and exit depth along the view axis
+  float r, g, b, a;   // premultiplied emission and opacity of the segment
+};
+static_assert(sizeof(RaySegment) == 28, "RaySegment goes on the wire: 28 bytes");
+
+// An error in user input (a file, a setting): carries a message that names the
+// file or option and what is wrong. The CLI prints it and exits non-zero.
+class InputError : public std::runtime_error {
+ public:
+  explicit InputError(const std::string& what) : std::runtime_error(what) {}
+};
+
+}  // namespace tetvr

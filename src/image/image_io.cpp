@@ -1,0 +1,142 @@
+// PNG (libpng) and NPY output, NPY input, image differences.
+#include <png.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <memory>
+
+#include "tetvr/image.hpp"
+#include "tetvr/types.hpp"
+
+namespace tetvr {
+
+void writePngRgb(const std::string& path, int w, int h, const std::vector<unsigned char>& rgb) {
+  std::unique_ptr<FILE, int (*)(FILE*)> fp(std::fopen(path.c_str(), "wb"), &std::fclose);
+  if (!fp) throw InputError(path + ": cannot write PNG");
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png_create_info_struct(png);
+  if (!png || !info || setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    throw InputError(path + ": PNG write failed");
+  }
+  png_init_io(png, fp.get());
+  png_set_IHDR(png, info, png_uint_32(w), png_uint_32(h), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  for (int y = 0; y < h; ++y) png_write_row(png, const_cast<png_bytep>(rgb.data() + size_t(y) * size_t(w) * 3));
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+}
+
+void writePng(const std::string& path, const Image& img, const std::array<double, 3>& bg) {
+  std::vector<unsigned char> rgb(size_t(img.width) * size_t(img.height) * 3);
+  for (size_t i = 0; i < size_t(img.width) * size_t(img.height); ++i) {
+    const float* p = &img.rgba[i * 4];
+    for (int c = 0; c < 3; ++c) {
+      double v = p[c] + (1.0 - p[3]) * bg[size_t(c)];
+      rgb[i * 3 + size_t(c)] = (unsigned char)std::lround(std::clamp(v, 0.0, 1.0) * 255.0);
+    }
+  }
+  writePngRgb(path, img.width, img.height, rgb);
+}
+
+void writeNpy(const std::string& path, const Image& img) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw InputError(path + ": cannot write NPY");
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(img.height) + ", " +
+                       std::to_string(img.width) + ", 4), }";
+  size_t total = 10 + header.size() + 1;
+  header.append((64 - total % 64) % 64, ' ');
+  header.push_back('\n');
+  uint16_t hl = uint16_t(header.size());
+  out.write("\x93NUMPY\x01\x00", 8);
+  out.write(reinterpret_cast<const char*>(&hl), 2);
+  out << header;
+  out.write(reinterpret_cast<const char*>(img.rgba.data()), std::streamsize(img.rgba.size() * 4));
+  if (!out) throw InputError(path + ": NPY write failed");
+}
+
+Image readNpy(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open NPY file");
+  char magic[8];
+  in.read(magic, 8);
+  if (!in || std::memcmp(magic, "\x93NUMPY", 6) != 0) throw InputError(path + ": not an NPY file");
+  uint32_t hl = 0;
+  if (magic[6] == 1) {
+    uint16_t s;
+    in.read(reinterpret_cast<char*>(&s), 2);
+    hl = s;
+  } else {
+    in.read(reinterpret_cast<char*>(&hl), 4);
+  }
+  std::string header(hl, '\0');
+  in.read(header.data(), hl);
+  if (!in) throw InputError(path + ": truncated NPY header");
+  if (header.find("'<f4'") == std::string::npos) throw InputError(path + ": NPY dtype must be little-endian float32");
+  if (header.find("'fortran_order': True") != std::string::npos) throw InputError(path + ": Fortran-ordered NPY not supported");
+  auto sp = header.find("'shape':");
+  auto lp = header.find('(', sp), rp = header.find(')', sp);
+  if (sp == std::string::npos || lp == std::string::npos || rp == std::string::npos) throw InputError(path + ": NPY has no shape");
+  std::vector<long> dims;
+  std::string s = header.substr(lp + 1, rp - lp - 1);
+  for (size_t p = 0; p < s.size();) {
+    while (p < s.size() && !std::isdigit((unsigned char)s[p])) ++p;
+    if (p >= s.size()) break;
+    size_t q = p;
+    while (q < s.size() && std::isdigit((unsigned char)s[q])) ++q;
+    dims.push_back(std::stol(s.substr(p, q - p)));
+    p = q;
+  }
+  if (dims.size() != 3 || dims[2] != 4 || dims[0] <= 0 || dims[1] <= 0 || dims[0] > 65536 || dims[1] > 65536)
+    throw InputError(path + ": NPY shape must be (H, W, 4)");
+  Image img{int(dims[1]), int(dims[0])};
+  in.read(reinterpret_cast<char*>(img.rgba.data()), std::streamsize(img.rgba.size() * 4));
+  if (!in) throw InputError(path + ": NPY data truncated");
+  return img;
+}
+
+ImageDiff diffImages(const Image& a, const Image& b, double threshold) {
+  if (a.width != b.width || a.height != b.height)
+    throw InputError("images differ in size: " + std::to_string(a.width) + "x" + std::to_string(a.height) + " vs " +
+                     std::to_string(b.width) + "x" + std::to_string(b.height));
+  ImageDiff d;
+  double sum = 0, sq = 0;
+  size_t n = a.rgba.size();
+  for (size_t p = 0; p < n; p += 4) {
+    double pm = 0;
+    for (size_t c = 0; c < 4; ++c) {
+      double e = std::fabs(double(a.rgba[p + c]) - double(b.rgba[p + c]));
+      if (!std::isfinite(e)) e = 1e30;
+      pm = std::max(pm, e);
+      sum += e;
+      sq += e * e;
+    }
+    d.maxAbs = std::max(d.maxAbs, pm);
+    if (pm > threshold) ++d.pixelsOver;
+  }
+  d.meanAbs = n ? sum / double(n) : 0;
+  double mse = n ? sq / double(n) : 0;
+  d.rmse = std::sqrt(mse);
+  d.psnr = mse > 0 ? 10.0 * std::log10(1.0 / mse) : INFINITY;
+  return d;
+}
+
+void writeDiffPng(const std::string& path, const Image& a, const Image& b, double scale) {
+  std::vector<unsigned char> rgb(size_t(a.width) * size_t(a.height) * 3);
+  for (size_t i = 0; i < size_t(a.width) * size_t(a.height); ++i) {
+    double m = 0;
+    for (size_t c = 0; c < 4; ++c) m = std::max(m, std::fabs(double(a.rgba[i * 4 + c]) - double(b.rgba[i * 4 + c])));
+    double t = std::clamp(scale > 0 ? m / scale : 0.0, 0.0, 1.0);
+    // black -> red -> yellow -> white
+    rgb[i * 3] = (unsigned char)std::lround(255 * std::min(1.0, 3 * t));
+    rgb[i * 3 + 1] = (unsigned char)std::lround(255 * std::clamp(3 * t - 1, 0.0, 1.0));
+    rgb[i * 3 + 2] = (unsigned char)std::lround(255 * std::clamp(3 * t - 2, 0.0, 1.0));
+  }
+  writePngRgb(path, a.width, a.height, rgb);
+}
+
+}  // namespace tetvr

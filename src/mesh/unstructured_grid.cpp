@@ -1,0 +1,84 @@
+// Validation of what a reader produced, and reader dispatch by extension.
+#include <cmath>
+
+#include "tetvr/mesh.hpp"
+
+namespace tetvr {
+
+const char* cellTypeName(int type) {
+  switch (type) {
+    case 1: return "vertex";
+    case 2: return "poly-vertex";
+    case 3: return "line";
+    case 4: return "poly-line";
+    case 5: return "triangle";
+    case 6: return "triangle-strip";
+    case 7: return "polygon";
+    case 8: return "pixel";
+    case 9: return "quad";
+    case 10: return "tetra";
+    case 11: return "voxel";
+    case 12: return "hexahedron";
+    case 13: return "wedge";
+    case 14: return "pyramid";
+    case 21: return "quadratic-edge";
+    case 22: return "quadratic-triangle";
+    case 23: return "quadratic-quad";
+    case 24: return "quadratic-tetra";
+    case 25: return "quadratic-hexahedron";
+    case 26: return "quadratic-wedge";
+    case 27: return "quadratic-pyramid";
+    case 29: return "triquadratic-hexahedron";
+    default: return nullptr;
+  }
+}
+
+void UnstructuredGrid::validate() const {
+  auto fail = [&](const std::string& w) { throw InputError(source + ": " + w); };
+  if (points.size() % 3) fail("point array length is not a multiple of 3");
+  if (offsets.size() != types.size() + 1)
+    fail("cell count mismatch: " + std::to_string(types.size()) + " cell types for " +
+         std::to_string(offsets.size() - 1) + " cells");
+  size_t np = pointCount();
+  for (size_t i = 0; i < points.size(); ++i)
+    if (!std::isfinite(points[i]))
+      fail("point " + std::to_string(i / 3) + " has a non-finite coordinate (" + std::to_string(points[i]) + ")");
+  for (size_t c = 0; c < types.size(); ++c) {
+    if (offsets[c] < 0 || offsets[c + 1] < offsets[c] || size_t(offsets[c + 1]) > connectivity.size())
+      fail("cell " + std::to_string(c) + " has bad connectivity offsets");
+    if (!cellTypeName(types[c]))
+      fail("cell " + std::to_string(c) + " has unknown cell type " + std::to_string(int(types[c])));
+    for (int64_t k = offsets[c]; k < offsets[c + 1]; ++k)
+      if (connectivity[size_t(k)] < 0 || size_t(connectivity[size_t(k)]) >= np)
+        fail("cell " + std::to_string(c) + " uses point index " + std::to_string(connectivity[size_t(k)]) +
+             ", out of range [0, " + std::to_string(np) + ")");
+  }
+  for (auto* set : {&pointData, &cellData}) {
+    size_t want = set == &pointData ? np : types.size();
+    for (auto& a : *set)
+      if (a.tuples() != want || a.values.size() % size_t(a.components))
+        fail(std::string(set == &pointData ? "point" : "cell") + " array '" + a.name + "' has " +
+             std::to_string(a.tuples()) + " tuples, expected " + std::to_string(want));
+  }
+}
+
+UnstructuredGrid readMesh(const std::string& path) {
+  auto ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.'));
+  for (auto& c : ext) c = char(std::tolower(c));
+  if (ext == ".vtk") return readVtkLegacy(path);
+  if (ext == ".vtu") return readVtu(path);
+  if (ext == ".off") return readOff(path);
+  throw InputError(path + ": unknown mesh format '" + ext + "' (expected .vtk, .vtu or .off)");
+}
+
+TetMesh loadTetMesh(const std::string& path, const TetrahedralizeOptions& options, TetrahedralizeReport* report) {
+  return tetrahedralize(readMesh(path), options, report);
+}
+
+Bounds TetMesh::bounds() const {
+  Bounds b;
+  for (auto& n : nodes) b.extend(Vec3(n.x, n.y, n.z));
+  return b;
+}
+
+}  // namespace tetvr

@@ -1,0 +1,193 @@
+#include "partition/kd_tree.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <functional>
+
+namespace tetvr::partition {
+
+KdTree buildKdTree(TetMesh& mesh, int nregions, Collective& comm) {
+  if (nregions < 1) throw InputError("--regions must be at least 1");
+  const size_t n = mesh.cells.size();
+  std::vector<float> centroid(n * 3);
+  for (size_t c = 0; c < n; ++c)
+    for (int a = 0; a < 3; ++a) {
+      double s = 0;
+      for (uint32_t v : mesh.cells[c].v) s += (&mesh.nodes[v].x)[a];
+      centroid[3 * c + size_t(a)] = float(s / 4.0);
+    }
+
+  // The root box: the global bounds of all nodes used.
+  Bounds local;
+  for (auto& cell : mesh.cells)
+    for (uint32_t v : cell.v) local.extend(Vec3(mesh.nodes[v].x, mesh.nodes[v].y, mesh.nodes[v].z));
+  double lo[3] = {local.lo.x, local.lo.y, local.lo.z}, hi[3] = {local.hi.x, local.hi.y, local.hi.z};
+  comm.allreduceMin(lo);
+  comm.allreduceMax(hi);
+
+  KdTree tree;
+  std::vector<std::vector<uint32_t>> members(1);
+  members[0].resize(n);
+  for (size_t c = 0; c < n; ++c) members[0][c] = uint32_t(c);
+  tree.regions.push_back({});
+  tree.regions[0].box.lo = Vec3(lo[0], lo[1], lo[2]);
+  tree.regions[0].box.hi = Vec3(hi[0], hi[1], hi[2]);
+  double total = double(n);
+  comm.allreduceSum({&total, 1});
+  tree.regions[0].globalCells = total;
+  tree.nodes.push_back({});
+  tree.nodes[0].region = 0;
+  std::vector<int> leafNode{0};
+  std::vector<char> splittable{1};
+  std::vector<int> fails{0};
+
+  while (int(tree.regions.size()) < nregions) {
+    // The host chooses the region with the most cells overall.
+    double pick = -1;
+    if (comm.rank() == 0) {
+      double best = 1;  // a region needs at least 2 cells to split
+      for (size_t r = 0; r < tree.regions.size(); ++r)
+        if (splittable[r] && tree.regions[r].globalCells > best) {
+          best = tree.regions[r].globalCells;
+          pick = double(r);
+        }
+    }
+    comm.broadcast({&pick, 1}, 0);
+    if (pick < 0) break;
+    const int r = int(pick);
+    KdRegion& reg = tree.regions[size_t(r)];
+    const int axis = reg.level % 3;
+    // Local median proposal along the axis.
+    auto& mem = members[size_t(r)];
+    double proposal[2] = {0, 0};
+    if (!mem.empty()) {
+      std::vector<float> vals(mem.size());
+      for (size_t i = 0; i < mem.size(); ++i) vals[i] = centroid[3 * mem[i] + size_t(axis)];
+      auto mid = vals.begin() + long(vals.size() / 2);
+      std::nth_element(vals.begin(), mid, vals.end());
+      proposal[0] = *mid;
+      proposal[1] = 1;
+    }
+    auto all = comm.gather(proposal, 0);
+    double cut = 0;
+    if (comm.rank() == 0) {
+      double s = 0, k = 0;
+      for (size_t i = 0; i + 1 < all.size(); i += 2)
+        if (all[i + 1] > 0) {
+          s += all[i];
+          k += 1;
+        }
+      cut = s / k;
+    }
+    comm.broadcast({&cut, 1}, 0);
+    std::vector<uint32_t> left, right;
+    for (uint32_t c : mem) (centroid[3 * c + size_t(axis)] < cut ? left : right).push_back(c);
+    double counts[2] = {double(left.size()), double(right.size())};
+    comm.allreduceSum(counts);
+    if (counts[0] == 0 || counts[1] == 0) {
+      // All centroids on one side along this axis: try the next axis; after
+      // three failed axes the region cannot be split.
+      reg.level += 1;
+      if (++fails[size_t(r)] >= 3) splittable[size_t(r)] = 0;
+      continue;
+    }
+    // Split: the left child keeps index r, the right child is appended.
+    KdRegion child = reg;
+    Bounds lbox = reg.box, rbox = reg.box;
+    lbox.hi[axis] = cut;
+    rbox.lo[axis] = cut;
+    int level = reg.level + 1;
+    reg.box = lbox;
+    reg.level = level;
+    reg.globalCells = counts[0];
+    child.box = rbox;
+    child.level = level;
+    child.globalCells = counts[1];
+    int parent = leafNode[size_t(r)];
+    tree.nodes[size_t(parent)].axis = axis;
+    tree.nodes[size_t(parent)].cut = cut;
+    tree.nodes[size_t(parent)].region = -1;
+    int ln = int(tree.nodes.size()), rn = ln + 1;
+    tree.nodes[size_t(parent)].child[0] = ln;
+    tree.nodes[size_t(parent)].child[1] = rn;
+    tree.nodes.push_back({});
+    tree.nodes.push_back({});
+    tree.nodes[size_t(ln)].region = r;
+    tree.nodes[size_t(rn)].region = int(tree.regions.size());
+    leafNode[size_t(r)] = ln;
+    leafNode.push_back(rn);
+    tree.regions.push_back(child);
+    splittable.push_back(1);
+    fails[size_t(r)] = 0;
+    fails.push_back(0);
+    members[size_t(r)] = std::move(left);
+    members.push_back(std::move(right));
+  }
+
+  // Reorder this rank's cells region by region; agree on the true bounds.
+  std::vector<Cell> cells;
+  cells.reserve(n);
+  std::vector<double> bnd(6 * tree.regions.size());
+  for (size_t r = 0; r < tree.regions.size(); ++r) {
+    KdRegion& reg = tree.regions[r];
+    reg.begin = uint32_t(cells.size());
+    Bounds b;
+    for (uint32_t c : members[r]) {
+      cells.push_back(mesh.cells[c]);
+      for (uint32_t v : mesh.cells[c].v) b.extend(Vec3(mesh.nodes[v].x, mesh.nodes[v].y, mesh.nodes[v].z));
+    }
+    reg.end = uint32_t(cells.size());
+    for (int a = 0; a < 3; ++a) {
+      bnd[6 * r + size_t(a)] = b.lo[a];
+      bnd[6 * r + 3 + size_t(a)] = -b.hi[a];
+    }
+  }
+  comm.allreduceMin(bnd);
+  for (size_t r = 0; r < tree.regions.size(); ++r)
+    for (int a = 0; a < 3; ++a) {
+      tree.regions[r].cellBounds.lo[a] = bnd[6 * r + size_t(a)];
+      tree.regions[r].cellBounds.hi[a] = -bnd[6 * r + 3 + size_t(a)];
+    }
+  mesh.cells = std::move(cells);
+  return tree;
+}
+
+std::vector<int> KdTree::viewOrder(const Vec3& eye, const Vec3& dir, bool parallel) const {
+  std::vector<int> order;
+  order.reserve(regions.size());
+  std::function<void(int)> visit = [&](int ni) {
+    const KdNode& nd = nodes[size_t(ni)];
+    if (nd.axis < 0) {
+      order.push_back(nd.region);
+      return;
+    }
+    // The child on the viewer's side of the cut comes first.
+    bool leftFirst = parallel ? dir[nd.axis] > 0 : eye[nd.axis] < nd.cut;
+    visit(nd.child[leftFirst ? 0 : 1]);
+    visit(nd.child[leftFirst ? 1 : 0]);
+  };
+  visit(0);
+  return order;
+}
+
+uint64_t KdTree::hash() const {
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const void* p, size_t n) {
+    const unsigned char* b = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  };
+  for (auto& nd : nodes) {
+    mix(&nd.axis, sizeof nd.axis);
+    mix(&nd.cut, sizeof nd.cut);
+    mix(nd.child, sizeof nd.child);
+    mix(&nd.region, sizeof nd.region);
+  }
+  for (auto& r : regions) {
+    mix(&r.box, sizeof r.box);
+    mix(&r.cellBounds, sizeof r.cellBounds);
+    mix(&r.globalCells, sizeof r.globalCells);
+  }
+  return h;
+}
+
+}  // namespace tetvr::partition

@@ -1,0 +1,46 @@
+// The cooperative k-d tree of section 4 of the paper. Every rank proposes the
+// local median of its cells' centroids for the region being split, along an
+// axis that alternates with the level; the host averages the proposals, picks
+// the next region (the one holding the most cells overall) and broadcasts, so
+// every rank ends with the same regions. A cell belongs to the region holding
+// its centroid; each region also knows the true bounds of its cells.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "tetvr/collective.hpp"
+#include "tetvr/mesh.hpp"
+
+namespace tetvr::partition {
+
+struct KdRegion {
+  Bounds box;          // the cut box (the k-d cell)
+  Bounds cellBounds;   // the true bounds of its cells, agreed by all ranks
+  uint32_t begin = 0, end = 0;  // this rank's cells, after reordering
+  double globalCells = 0;
+  int level = 0;
+};
+
+struct KdNode {
+  int axis = -1;     // -1: leaf
+  double cut = 0;
+  int child[2] = {-1, -1};
+  int region = -1;   // leaf: index into regions
+};
+
+class KdTree {
+ public:
+  std::vector<KdNode> nodes;     // nodes[0] is the root
+  std::vector<KdRegion> regions;
+  // Front-to-back order of the regions for a camera at `eye` (perspective) or
+  // looking along `dir` (orthographic).
+  std::vector<int> viewOrder(const Vec3& eye, const Vec3& dir, bool parallel) const;
+  // A hash of the structure (cuts, boxes, counts) to check all ranks agree.
+  uint64_t hash() const;
+};
+
+// Builds the tree over `mesh.cells` (this rank's cells) and reorders them so
+// that each region's cells are contiguous. `regions` >= 1.
+KdTree buildKdTree(TetMesh& mesh, int regions, Collective& comm);
+
+}  // namespace tetvr::partition

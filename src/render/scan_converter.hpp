@@ -1,0 +1,216 @@
+// Cell projection: a tetrahedron becomes one ray segment per pixel centre
+// inside its projection.
+//
+// Watertightness. Vertices are sorted by global node id, so every edge and
+// face is seen in the same canonical order by the cells that share it. Edge
+// functions are exact integers on the fixed-point screen positions (each node
+// projected once), and a pixel centre on an edge is decided by perturbing it
+// by (+eps, +eps^2): that is the tie rule, the same from both sides of a face,
+// at edges and at vertices, so no pixel is counted twice or missed. A face's
+// depth and scalar at a pixel come from its own canonical barycentric formula,
+// so the two cells sharing the face produce bitwise-equal values there and
+// their segments merge exactly.
+#pragma once
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "render/int128.hpp"
+#include "tetvr/types.hpp"
+#include "transfer/preintegrator.hpp"
+#include "view/view_transform.hpp"
+
+namespace tetvr::render {
+
+struct FrameContext {
+  const view::ViewTransform* view;
+  const Node* nodes;                 // world positions (for near-plane clipping)
+  const view::ProjectedNode* proj;
+  const uint8_t* behind;             // node lies behind the near plane
+  const transfer::PreIntegrator* pre;
+};
+
+struct ScanCounters {
+  uint64_t cells = 0;      // cells visited
+  uint64_t culled = 0;     // cells that cover no pixel centre
+  uint64_t clipped = 0;    // cells crossing the near plane
+  uint64_t segments = 0;   // segments generated
+};
+
+// Sorts four ids ascending; returns +1 for an even permutation, -1 for odd.
+inline int sortIds(uint32_t v[4]) {
+  int sign = 1;
+  auto cs = [&](int a, int b) {
+    if (v[a] > v[b]) {
+      std::swap(v[a], v[b]);
+      sign = -sign;
+    }
+  };
+  cs(0, 1);
+  cs(2, 3);
+  cs(0, 2);
+  cs(1, 3);
+  cs(1, 2);
+  return sign;
+}
+
+// Edge e joins local vertices kEdgeA[e] < kEdgeB[e].
+inline constexpr int kEdgeA[6] = {0, 0, 0, 1, 1, 2};
+inline constexpr int kEdgeB[6] = {1, 2, 3, 2, 3, 3};
+// Face f is opposite vertex f; its vertices i < j < k and edges jk, ik, ij.
+inline constexpr int kFaceV[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
+inline constexpr int kFaceE[4][3] = {{5, 4, 3}, {5, 2, 1}, {4, 2, 0}, {3, 1, 0}};
+// Parity of (face vertices, opposite vertex) relative to (0 1 2 3).
+inline constexpr int kFaceSign[4] = {-1, 1, -1, 1};
+
+inline int64_t floorDiv(int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+inline int64_t ceilDiv(int64_t a, int64_t b) { return -floorDiv(-a, b); }
+
+void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, std::vector<RaySegment>& out);
+
+// The segment for one pixel from the entry and exit values h, hs (see ProjectedNode).
+template <class Sink>
+inline void emitSegment(const FrameContext& f, int x, int y, double hF, double hsF, double hB, double hsB, Sink& sink,
+                        ScanCounters& k) {
+  double dF, sF, dB, sB;
+  if (f.view->parallel()) {
+    dF = hF, sF = hsF, dB = hB, sB = hsB;
+  } else {
+    dF = 1.0 / hF, sF = hsF * dF, dB = 1.0 / hB, sB = hsB * dB;
+  }
+  float zin = float(dF), zout = float(dB);
+  if (zin == zout) return;  // no length: nothing to add, neighbours still meet
+  double L = (dB - dF) * f.view->rayLengthPerDepth(x, y);
+  float rgba[4];
+  f.pre->integrate(sF, sB, L > 0 ? L : 0.0, rgba);
+  ++k.segments;
+  sink(uint32_t(y) * uint32_t(f.view->width()) + uint32_t(x), zin, zout, rgba);
+}
+
+template <class Int, class Sink>
+void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0, int x1, int y0, int y1, Sink& sink,
+                  ScanCounters& k) {
+  const view::ProjectedNode* P[4] = {&f.proj[id[0]], &f.proj[id[1]], &f.proj[id[2]], &f.proj[id[3]]};
+  const Int one = Int(1) << view::kFixedShift;
+  Int X[4], Y[4];
+  for (int i = 0; i < 4; ++i) X[i] = Int(P[i]->X), Y[i] = Int(P[i]->Y);
+  Int dx[6], dy[6], Erow[6], sx[6], sy[6], tie[6];
+  const Int px0 = Int(x0) * one, py0 = Int(y0) * one;
+  for (int e = 0; e < 6; ++e) {
+    int a = kEdgeA[e], b = kEdgeB[e];
+    dx[e] = X[b] - X[a];
+    dy[e] = Y[b] - Y[a];
+    Erow[e] = dx[e] * (py0 - Y[a]) - dy[e] * (px0 - X[a]);
+    sx[e] = -dy[e] * one;
+    sy[e] = dx[e] * one;
+    tie[e] = (dy[e] < 0 || (dy[e] == 0 && dx[e] > 0)) ? 1 : 0;
+  }
+  Int A[4];
+  A[0] = dx[5] * (Y[1] - Y[2]) - dy[5] * (X[1] - X[2]);
+  A[1] = dx[5] * (Y[0] - Y[2]) - dy[5] * (X[0] - X[2]);
+  A[2] = dx[4] * (Y[0] - Y[1]) - dy[4] * (X[0] - X[1]);
+  A[3] = dx[3] * (Y[0] - Y[1]) - dy[3] * (X[0] - X[1]);
+  struct Face {
+    unsigned mask, want;
+    int i, j, kk, ejk, eik, eij;
+    double invA;
+  };
+  Face front[3], back[3];
+  int nf = 0, nb = 0;
+  for (int fc = 0; fc < 4; ++fc) {
+    if (A[fc] == 0) continue;  // seen edge-on: covers no pixel
+    const int* fv = kFaceV[fc];
+    const int* fe = kFaceE[fc];
+    Face face;
+    face.mask = (1u << fe[0]) | (1u << fe[1]) | (1u << fe[2]);
+    face.want = A[fc] > 0 ? (1u << fe[0]) | (1u << fe[2]) : (1u << fe[1]);
+    face.i = fv[0], face.j = fv[1], face.kk = fv[2];
+    face.ejk = fe[0], face.eik = fe[1], face.eij = fe[2];
+    face.invA = 1.0 / double(A[fc]);
+    bool isFront = kFaceSign[fc] * sigma * (A[fc] > 0 ? 1 : -1) > 0;
+    if (isFront) {
+      if (nf < 3) front[nf++] = face;
+    } else if (nb < 3) {
+      back[nb++] = face;
+    }
+  }
+  if (nf == 0 || nb == 0) return;
+  const double h[4] = {P[0]->h, P[1]->h, P[2]->h, P[3]->h};
+  const double hs[4] = {P[0]->hs, P[1]->hs, P[2]->hs, P[3]->hs};
+  auto value = [&](const Face& fc, const Int* E, const double* v) {
+    return (double(E[fc.ejk]) * v[fc.i] - double(E[fc.eik]) * v[fc.j] + double(E[fc.eij]) * v[fc.kk]) * fc.invA;
+  };
+  for (int y = y0; y <= y1; ++y) {
+    Int E[6];
+    for (int e = 0; e < 6; ++e) E[e] = Erow[e];
+    for (int x = x0; x <= x1; ++x) {
+      unsigned bits = 0;
+      for (int e = 0; e < 6; ++e) bits |= unsigned(E[e] + tie[e] > 0) << e;
+      int fi = -1, bi = -1;
+      for (int q = 0; q < nf; ++q)
+        if ((bits & front[q].mask) == front[q].want) {
+          fi = q;
+          break;
+        }
+      if (fi >= 0)
+        for (int q = 0; q < nb; ++q)
+          if ((bits & back[q].mask) == back[q].want) {
+            bi = q;
+            break;
+          }
+      if (fi >= 0 && bi >= 0) {
+        const Face& F = front[fi];
+        const Face& B = back[bi];
+        emitSegment(f, x, y, value(F, E, h), value(F, E, hs), value(B, E, h), value(B, E, hs), sink, k);
+      }
+      for (int e = 0; e < 6; ++e) E[e] += sx[e];
+    }
+    for (int e = 0; e < 6; ++e) Erow[e] += sy[e];
+  }
+}
+
+// Scan-converts one cell into segments passed to sink(pixel, zin, zout, rgba).
+template <class Sink>
+void scanConvertCell(const FrameContext& f, const Cell& cell, Sink& sink, ScanCounters& k,
+                     std::vector<RaySegment>& scratch) {
+  ++k.cells;
+  uint32_t id[4] = {cell.v[0], cell.v[1], cell.v[2], cell.v[3]};
+  const int sigma = sortIds(id);  // cells are stored positively oriented
+  int nbehind = f.behind[id[0]] + f.behind[id[1]] + f.behind[id[2]] + f.behind[id[3]];
+  if (nbehind == 4) {
+    ++k.culled;
+    return;
+  }
+  if (nbehind > 0) {
+    ++k.clipped;
+    scratch.clear();
+    scanConvertClipped(f, id, sigma, scratch);
+    for (auto& s : scratch) {
+      float rgba[4] = {s.r, s.g, s.b, s.a};
+      sink(s.pixel, s.zin, s.zout, rgba);
+    }
+    k.segments += scratch.size();
+    return;
+  }
+  int64_t minX = f.proj[id[0]].X, maxX = minX, minY = f.proj[id[0]].Y, maxY = minY;
+  for (int i = 1; i < 4; ++i) {
+    const auto& p = f.proj[id[i]];
+    minX = std::min(minX, p.X), maxX = std::max(maxX, p.X);
+    minY = std::min(minY, p.Y), maxY = std::max(maxY, p.Y);
+  }
+  const int64_t one = int64_t(1) << view::kFixedShift;
+  int64_t x0 = std::max<int64_t>(0, ceilDiv(minX, one)), x1 = std::min<int64_t>(f.view->width() - 1, floorDiv(maxX, one));
+  int64_t y0 = std::max<int64_t>(0, ceilDiv(minY, one)), y1 = std::min<int64_t>(f.view->height() - 1, floorDiv(maxY, one));
+  if (x0 > x1 || y0 > y1) {
+    ++k.culled;
+    return;
+  }
+  // int64 is exact while the cell's screen box stays below 2^13 pixels.
+  constexpr int64_t lim = int64_t(1) << (13 + view::kFixedShift);
+  if (maxX - minX <= lim && maxY - minY <= lim)
+    rasterizeTet<int64_t>(f, id, sigma, int(x0), int(x1), int(y0), int(y1), sink, k);
+  else
+    rasterizeTet<Int128>(f, id, sigma, int(x0), int(x1), int(y0), int(y1), sink, k);
+}
+
+}  // namespace tetvr::render

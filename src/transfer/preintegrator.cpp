@@ -1,0 +1,76 @@
+#include "transfer/preintegrator.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "transfer/attenuation.hpp"
+
+namespace tetvr::transfer {
+
+PreIntegrator::PreIntegrator(const TransferFunction& tf) {
+  for (auto& c : tf.colors) m_breaks.push_back(c[0]);
+  for (auto& o : tf.opacity) m_breaks.push_back(o[0]);
+  std::sort(m_breaks.begin(), m_breaks.end());
+  m_breaks.erase(std::unique(m_breaks.begin(), m_breaks.end()), m_breaks.end());
+  auto make = [&](double s0, double s1) {
+    Interval iv{};
+    iv.s0 = s0;
+    auto c0 = tf.color(s0), c1 = tf.color(s1);
+    double w = s1 > s0 ? 1.0 / (s1 - s0) : 0.0;
+    for (int k = 0; k < 3; ++k) {
+      iv.c[k] = c0[size_t(k)];
+      iv.dc[k] = (c1[size_t(k)] - c0[size_t(k)]) * w;
+    }
+    iv.t = tf.tau(s0);
+    iv.dt = (tf.tau(s1) - iv.t) * w;
+    return iv;
+  };
+  m_intervals.push_back(make(m_breaks.front(), m_breaks.front()));  // s below the first point
+  for (size_t i = 0; i + 1 < m_breaks.size(); ++i) m_intervals.push_back(make(m_breaks[i], m_breaks[i + 1]));
+  m_intervals.push_back(make(m_breaks.back(), m_breaks.back()));  // above the last point
+}
+
+int PreIntegrator::intervalOf(double s) const {
+  return int(std::upper_bound(m_breaks.begin(), m_breaks.end(), s) - m_breaks.begin());
+}
+
+void PreIntegrator::integrate(double sf, double sb, double L, float out[4]) const {
+  double C[3] = {0, 0, 0}, A = 0;
+  if (L > 0) {
+    const double ds = sb - sf;
+    int k = intervalOf(sf);
+    double s0 = sf;
+    const int last = intervalOf(sb);
+    while (true) {
+      // The piece runs from s0 to the next control point towards sb, or to sb.
+      double s1 = sb;
+      int next = k;
+      if (ds > 0 && k < last) {
+        s1 = m_breaks[size_t(k)];
+        next = k + 1;
+      } else if (ds < 0 && k > last) {
+        s1 = m_breaks[size_t(k - 1)];
+        next = k - 1;
+      }
+      const Interval& iv = m_intervals[size_t(k)];
+      double len = ds != 0 ? L * (s1 - s0) / ds : L;
+      double t0 = iv.t + iv.dt * (s0 - iv.s0), t1 = iv.t + iv.dt * (s1 - iv.s0);
+      Attenuation at = attenuation(t0 * len, t1 * len);
+      double T = 1.0 - A;
+      for (int c = 0; c < 3; ++c) {
+        double c0 = iv.c[c] + iv.dc[c] * (s0 - iv.s0), c1 = iv.c[c] + iv.dc[c] * (s1 - iv.s0);
+        C[c] += T * (c0 * at.P + c1 * at.Q);
+      }
+      A += T * at.A;
+      if (next == k) break;
+      k = next;
+      s0 = s1;
+    }
+  }
+  out[0] = float(C[0]);
+  out[1] = float(C[1]);
+  out[2] = float(C[2]);
+  out[3] = float(A);
+}
+
+}  // namespace tetvr::transfer

@@ -1,0 +1,27 @@
+// Segment colour from the transfer function: splits the segment where the
+// scalar crosses a control point, so that colour and extinction are linear on
+// each piece, integrates each piece exactly and composites them front to back.
+#pragma once
+#include <vector>
+
+#include "tetvr/transfer.hpp"
+
+namespace tetvr::transfer {
+
+class PreIntegrator {
+ public:
+  explicit PreIntegrator(const TransferFunction& tf);
+  // Premultiplied RGBA of a segment of length L whose scalar goes linearly from
+  // sf (entry) to sb (exit).
+  void integrate(double sf, double sb, double L, float out[4]) const;
+
+ private:
+  struct Interval {  // c(s) = c + dc (s - s0), tau(s) = t + dt (s - s0)
+    double s0, c[3], dc[3], t, dt;
+  };
+  int intervalOf(double s) const;
+  std::vector<double> m_breaks;       // sorted control-point positions
+  std::vector<Interval> m_intervals;  // m_breaks.size() + 1 (clamped ends)
+};
+
+}  // namespace tetvr::transfer

@@ -1,0 +1,114 @@
+#include "tetvr/camera.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "tetvr/types.hpp"
+
+namespace tetvr {
+
+void Camera::zoom(double f) {
+  if (!(f > 0)) throw InputError("--zoom must be positive");
+  if (parallel) parallelScale /= f;
+  else viewAngle = 2.0 * std::atan(std::tan(viewAngle * M_PI / 360.0) / f) * 180.0 / M_PI;
+}
+
+void Camera::validate(const std::string& source) const {
+  auto fail = [&](const std::string& w) { throw InputError(source + ": " + w); };
+  for (Vec3 v : {position, focalPoint, viewUp})
+    for (int i = 0; i < 3; ++i)
+      if (!std::isfinite(v[i])) fail("camera has a non-finite coordinate");
+  Vec3 d = focalPoint - position;
+  if (length(d) == 0) fail("camera position equals its focal point");
+  if (length(cross(d, viewUp)) <= 1e-12 * length(d) * length(viewUp)) fail("view_up is parallel to the view direction");
+  if (parallel && !(parallelScale > 0)) fail("parallel_scale must be positive");
+  if (!parallel && !(viewAngle > 0 && viewAngle < 180)) fail("view_angle must lie in (0, 180) degrees");
+}
+
+nlohmann::json Camera::toJson() const {
+  auto v = [](Vec3 a) { return nlohmann::json::array({a.x, a.y, a.z}); };
+  return {{"position", v(position)}, {"focal_point", v(focalPoint)}, {"view_up", v(viewUp)},
+          {"parallel_projection", parallel}, {"parallel_scale", parallelScale}, {"view_angle", viewAngle}};
+}
+
+Camera parseCamera(const std::string& text, const std::string& source) {
+  auto fail = [&](const std::string& w) { throw InputError(source + ": " + w); };
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const std::exception& e) {
+    fail(std::string("invalid JSON: ") + e.what());
+  }
+  if (!j.is_object()) fail("camera must be a JSON object");
+  auto vec = [&](const char* key, Vec3 def, bool required) {
+    if (!j.contains(key)) {
+      if (required) fail(std::string("camera needs \"") + key + "\"");
+      return def;
+    }
+    auto& a = j[key];
+    if (!a.is_array() || a.size() != 3 || !a[0].is_number() || !a[1].is_number() || !a[2].is_number())
+      fail(std::string("\"") + key + "\" must be [x, y, z]");
+    return Vec3(a[0].get<double>(), a[1].get<double>(), a[2].get<double>());
+  };
+  Camera c;
+  c.position = vec("position", c.position, true);
+  c.focalPoint = vec("focal_point", c.focalPoint, true);
+  c.viewUp = vec("view_up", c.viewUp, false);
+  if (j.contains("parallel_projection")) {
+    if (!j["parallel_projection"].is_boolean()) fail("\"parallel_projection\" must be true or false");
+    c.parallel = j["parallel_projection"].get<bool>();
+  }
+  if (j.contains("parallel_scale")) {
+    if (!j["parallel_scale"].is_number()) fail("\"parallel_scale\" must be a number");
+    c.parallelScale = j["parallel_scale"].get<double>();
+  }
+  if (j.contains("view_angle")) {
+    if (!j["view_angle"].is_number()) fail("\"view_angle\" must be a number");
+    c.viewAngle = j["view_angle"].get<double>();
+  }
+  c.validate(source);
+  return c;
+}
+
+Camera loadCamera(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open camera file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parseCamera(ss.str(), path);
+}
+
+bool isViewPreset(const std::string& n) {
+  return n == "+x" || n == "-x" || n == "+y" || n == "-y" || n == "+z" || n == "-z" || n == "iso";
+}
+
+Camera presetCamera(const std::string& name, const Bounds& b, bool parallel, double aspect) {
+  Vec3 dir, up(0, 0, 1);
+  if (name == "+x") dir = {1, 0, 0};
+  else if (name == "-x") dir = {-1, 0, 0};
+  else if (name == "+y") dir = {0, 1, 0};
+  else if (name == "-y") dir = {0, -1, 0};
+  else if (name == "+z") { dir = {0, 0, 1}; up = {0, 1, 0}; }
+  else if (name == "-z") { dir = {0, 0, -1}; up = {0, 1, 0}; }
+  else if (name == "iso") dir = normalize(Vec3(1, -1, 1));
+  else throw InputError("unknown view '" + name + "' (expected +x, -x, +y, -y, +z, -z or iso)");
+  Camera c;
+  Vec3 centre = b.center();
+  double radius = 0.5 * b.diagonal();
+  if (!(radius > 0)) radius = 1.0;
+  c.focalPoint = centre;
+  c.viewUp = up;
+  c.parallel = parallel;
+  c.viewAngle = 30.0;
+  // Fit the bounding sphere in the narrower of the two image directions.
+  double fit = aspect < 1.0 ? 1.0 / aspect : 1.0;
+  c.parallelScale = radius * fit;
+  double half = std::atan(std::tan(c.viewAngle * M_PI / 360.0) / fit);
+  double dist = radius / std::sin(half);
+  c.position = centre + dist * dir;
+  return c;
+}
+
+}  // namespace tetvr
