@@ -1,0 +1,136 @@
+#include "reference/reference_integrator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+
+namespace tetvr::test {
+
+Ray pixelRay(const Camera& cam, int W, int H, int i, int j) {
+  Vec3 f = normalize(cam.focalPoint - cam.position);
+  Vec3 r = normalize(cross(f, cam.viewUp));
+  Vec3 u = cross(r, f);
+  double nx = 2.0 * (i + 0.5) / W - 1.0, ny = 1.0 - 2.0 * (j + 0.5) / H, aspect = double(W) / H;
+  if (cam.parallel) return {cam.position + (nx * cam.parallelScale * aspect) * r + (ny * cam.parallelScale) * u, f};
+  double t = std::tan(cam.viewAngle * M_PI / 360.0);
+  return {cam.position, normalize(f + (nx * t * aspect) * r + (ny * t) * u)};
+}
+
+void integrateSegment(const TransferFunction& tf, double s0, double s1, double L, double C[3], double& T, int minSteps) {
+  if (!(L > 0)) return;
+  double range = std::max(1e-300, tf.rangeMax() - tf.rangeMin());
+  double taumax = 0;
+  for (double s : {s0, s1, 0.5 * (s0 + s1)}) taumax = std::max(taumax, tf.tau(s));
+  for (auto& o : tf.opacity) taumax = std::max(taumax, o[1] / tf.unitDistance);
+  int n = int(std::ceil(std::max({double(minSteps), taumax * L * 200.0, std::fabs(s1 - s0) / range * 2000.0})));
+  n = std::min(n, 200000);
+  double h = L / n;
+  for (int k = 0; k < n; ++k) {
+    double s = s0 + (s1 - s0) * (k + 0.5) / n;
+    double a = 1.0 - std::exp(-tf.tau(s) * h);
+    auto c = tf.color(s);
+    for (int q = 0; q < 3; ++q) C[q] += T * c[size_t(q)] * a;
+    T *= 1.0 - a;
+  }
+}
+
+Image referenceRender(const TetMesh& m, const Camera& cam, const TransferFunction& tf, int W, int H) {
+  struct Tet {
+    Vec3 n[4];
+    double c[4];
+    Vec3 p0, g;
+    double s0;
+  };
+  std::vector<Tet> tets(m.cells.size());
+  // Bin the cells by a conservative screen box (own projection, double).
+  Vec3 f = normalize(cam.focalPoint - cam.position), r = normalize(cross(f, cam.viewUp)), u = cross(r, f);
+  double t = std::tan(cam.viewAngle * M_PI / 360.0), aspect = double(W) / H;
+  std::vector<std::vector<uint32_t>> bins(size_t(W) * size_t(H));
+  for (size_t ci = 0; ci < m.cells.size(); ++ci) {
+    Vec3 P[4];
+    double s[4];
+    for (int k = 0; k < 4; ++k) {
+      const Node& nd = m.nodes[m.cells[ci].v[k]];
+      P[k] = Vec3(nd.x, nd.y, nd.z);
+      s[k] = nd.s;
+    }
+    Tet& tt = tets[ci];
+    static const int fv[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+    for (int q = 0; q < 4; ++q) {
+      Vec3 a = P[fv[q][0]], b = P[fv[q][1]], c = P[fv[q][2]];
+      Vec3 n = cross(b - a, c - a);
+      if (dot(n, P[q] - a) > 0) n = -1.0 * n;  // outward
+      tt.n[q] = n;
+      tt.c[q] = dot(n, a);
+    }
+    Vec3 e1 = P[1] - P[0], e2 = P[2] - P[0], e3 = P[3] - P[0];
+    double det = dot(e1, cross(e2, e3));
+    tt.g = (1.0 / det) * ((s[1] - s[0]) * cross(e2, e3) + (s[2] - s[0]) * cross(e3, e1) + (s[3] - s[0]) * cross(e1, e2));
+    tt.p0 = P[0];
+    tt.s0 = s[0];
+    double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+    bool all = false;
+    for (int k = 0; k < 4; ++k) {
+      Vec3 d = P[k] - cam.position;
+      double x = dot(d, r), y = dot(d, u), z = dot(d, f);
+      double px, py;
+      if (cam.parallel) {
+        px = (x / (cam.parallelScale * aspect) + 1) * W / 2 - 0.5;
+        py = (1 - y / cam.parallelScale) * H / 2 - 0.5;
+      } else {
+        if (z <= 1e-9) {
+          all = true;
+          break;
+        }
+        px = (x / (z * t * aspect) + 1) * W / 2 - 0.5;
+        py = (1 - y / (z * t)) * H / 2 - 0.5;
+      }
+      lo[0] = std::min(lo[0], px), hi[0] = std::max(hi[0], px);
+      lo[1] = std::min(lo[1], py), hi[1] = std::max(hi[1], py);
+    }
+    int x0 = 0, x1 = W - 1, y0 = 0, y1 = H - 1;
+    if (!all) {
+      x0 = std::max(0, int(std::floor(lo[0])) - 1), x1 = std::min(W - 1, int(std::ceil(hi[0])) + 1);
+      y0 = std::max(0, int(std::floor(lo[1])) - 1), y1 = std::min(H - 1, int(std::ceil(hi[1])) + 1);
+    }
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) bins[size_t(y) * size_t(W) + size_t(x)].push_back(uint32_t(ci));
+  }
+  Image img(W, H);
+  auto work = [&](int row0, int step) {
+    struct Seg {
+      double t0, t1, s0, s1;
+    };
+    std::vector<Seg> segs;
+    for (int y = row0; y < H; y += step)
+      for (int x = 0; x < W; ++x) {
+        Ray ray = pixelRay(cam, W, H, x, y);
+        segs.clear();
+        for (uint32_t ci : bins[size_t(y) * size_t(W) + size_t(x)]) {
+          const Tet& tt = tets[ci];
+          double t0 = 0, t1 = 1e300;
+          bool hit = true;
+          for (int q = 0; q < 4 && hit; ++q) {
+            double nd = dot(tt.n[q], ray.dir), no = tt.c[q] - dot(tt.n[q], ray.origin);
+            if (nd == 0) hit = no >= 0;
+            else if (nd > 0) t1 = std::min(t1, no / nd);
+            else t0 = std::max(t0, no / nd);
+          }
+          if (!hit || !(t1 > t0)) continue;
+          auto sAt = [&](double tp) { return tt.s0 + dot(tt.g, ray.origin + tp * ray.dir - tt.p0); };
+          segs.push_back({t0, t1, sAt(t0), sAt(t1)});
+        }
+        std::sort(segs.begin(), segs.end(), [](const Seg& a, const Seg& b) { return a.t0 < b.t0; });
+        double C[3] = {0, 0, 0}, T = 1;
+        for (auto& sg : segs) integrateSegment(tf, sg.s0, sg.s1, sg.t1 - sg.t0, C, T);
+        float* p = img.pixel(x, y);
+        p[0] = float(C[0]), p[1] = float(C[1]), p[2] = float(C[2]), p[3] = float(1 - T);
+      }
+  };
+  std::thread other(work, 1, 2);
+  work(0, 2);
+  other.join();
+  return img;
+}
+
+}  // namespace tetvr::test

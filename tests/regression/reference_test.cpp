@@ -1,0 +1,119 @@
+// Real and generated meshes against the float64 reference integrator
+// (tests/reference): PSNR >= 50 dB and max abs error <= 0.01, including a
+// non-convex mesh with holes and a camera inside the mesh.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+#include "reference/reference_integrator.hpp"
+#include "tetvr/generate.hpp"
+#include "tetvr/renderer.hpp"
+#include "test_util.hpp"
+
+using namespace tetvr;
+
+namespace {
+
+Image renderWith(const TetMesh& mesh, const Camera& cam, const TransferFunction& tf, int W, int H, int regions = 16) {
+  RenderOptions o;
+  o.width = W, o.height = H, o.regions = regions;
+  o.earlyTermination = 1.0;
+  Renderer r(mesh, o);
+  return r.render(cam, tf);
+}
+
+// A TF with several control points inside the range, so segments cross them.
+TransferFunction bumpyTf(double lo, double hi, double diag, double opacityScale = 1.0) {
+  TransferFunction tf = defaultTransferFunction(lo, hi, diag);
+  double w = hi - lo;
+  tf.opacity = {{lo, 0.0}, {lo + 0.3 * w, 0.15 * opacityScale}, {lo + 0.45 * w, 0.9 * opacityScale},
+                {lo + 0.55 * w, 0.2 * opacityScale}, {hi, 0.6 * opacityScale}};
+  tf.unitDistance = diag / 6.0;
+  return tf;
+}
+
+void compare(const std::string& name, const TetMesh& mesh, const Camera& cam, const TransferFunction& tf, int W, int H) {
+  Image got = renderWith(mesh, cam, tf, W, H);
+  Image want = test::referenceRender(mesh, cam, tf, W, H);
+  double cover = 0;
+  for (size_t i = 3; i < want.rgba.size(); i += 4) cover += want.rgba[i] > 0.01;
+  EXPECT_GT(cover, 0.05 * W * H) << name << ": the scene should cover the image";
+  auto d = test::expectImagesClose(got, want, name, 0.01, 50.0);
+  std::cout << name << ": max " << d.maxAbs << ", mean " << d.meanAbs << ", PSNR " << d.psnr << " dB\n";
+}
+
+}  // namespace
+
+TEST(Reference, VtkPostSmall) {
+  TetMesh m = loadTetMesh(test::dataPath("vtk_post_small/post.vtk"), {});
+  Bounds b = m.bounds();
+  auto tf = bumpyTf(m.scalarMin, m.scalarMax, b.diagonal());
+  compare("post.iso.persp", m, presetCamera("iso", b, false), tf, 96, 80);
+  compare("post.+x.ortho", m, presetCamera("+x", b, true), tf, 80, 80);
+  compare("post.-z.persp", m, presetCamera("-z", b, false), tf, 80, 96);
+}
+
+TEST(Reference, SlacPillbox) {
+  // A thin slice of an accelerator cavity: look at its broad side.
+  TetMesh m = loadTetMesh(test::dataPath("slac_pillbox/slac_pillbox_tets.vtk"), {"htmag", false});
+  Bounds b = m.bounds();
+  auto tf = bumpyTf(m.scalarMin, m.scalarMax, b.diagonal());
+  double lo = m.scalarMin, w = m.scalarMax - m.scalarMin;
+  tf.opacity = {{lo, 0.4}, {lo + 0.05 * w, 0.8}, {lo + 0.3 * w, 0.3}, {lo + w, 1.0}};
+  tf.unitDistance = 0.004;
+  Camera c;
+  c.focalPoint = b.center();
+  c.viewUp = Vec3(0, 0, 1);
+  c.position = b.center() + Vec3(1, 0, 0);
+  c.parallel = true;
+  c.parallelScale = 0.7;
+  compare("slac.+x.ortho", m, c, tf, 24, 256);
+  c.parallel = false;
+  c.position = b.center() + Vec3(2.0, 0.3, 0.2);
+  c.viewAngle = 45;
+  compare("slac.oblique.persp", m, c, tf, 48, 200);
+}
+
+TEST(Reference, GeneratedWingNonConvexWithHoles) {
+  TetMesh m = generateWing(20000);
+  Bounds b = m.bounds();
+  auto tf = bumpyTf(m.scalarMin, m.scalarMax, b.diagonal());
+  Camera zoomed = presetCamera("iso", b, false);
+  zoomed.focalPoint = Vec3(0.5, 0.8, 0.0);
+  zoomed.zoom(3.0);
+  compare("wing.zoom.persp", m, zoomed, tf, 96, 96);
+  compare("wing.+z.ortho", m, presetCamera("+z", b, true), tf, 96, 72);
+}
+
+TEST(Reference, CameraInsideTheMesh) {
+  TetMesh m = generateWing(20000);
+  Bounds b = m.bounds();
+  auto tf = bumpyTf(m.scalarMin, m.scalarMax, b.diagonal());
+  Camera c;
+  c.position = Vec3(-1.0, 0.9, 0.35);  // in the flow, ahead of the wing
+  c.focalPoint = Vec3(0.6, 0.7, -0.1);
+  c.viewUp = Vec3(0, 0, 1);
+  c.viewAngle = 60;
+  compare("wing.inside.persp", m, c, tf, 96, 96);
+  // Orthographic, the camera plane cutting through the mesh.
+  Camera o = c;
+  o.parallel = true;
+  o.parallelScale = 0.8;
+  compare("wing.inside.ortho", m, o, tf, 96, 96);
+}
+
+TEST(Reference, ShuffledCellsGiveTheSameImage) {
+  TetMesh m = generateWing(20000);
+  Bounds b = m.bounds();
+  auto tf = bumpyTf(m.scalarMin, m.scalarMax, b.diagonal());
+  Camera cam = presetCamera("+x", b, true);
+  Image a = renderWith(m, cam, tf, 128, 128);
+  std::mt19937 rng(3);
+  std::shuffle(m.cells.begin(), m.cells.end(), rng);
+  for (auto& c : m.cells) {  // rotate the vertex order too, keeping the orientation
+    std::rotate(c.v, c.v + 1, c.v + 3);
+  }
+  Image s = renderWith(m, cam, tf, 128, 128);
+  test::expectImagesClose(s, a, "wing.shuffled", 1e-6, 0);
+}

@@ -1,0 +1,34 @@
+// Helpers shared by the tests: paths, and image comparisons that leave the
+// rendered, reference and difference images beside the test log on failure.
+#pragma once
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "tetvr/image.hpp"
+
+namespace tetvr::test {
+
+inline std::string dataPath(const std::string& rel) { return std::string(TETVR_SHARED_DATA) + "/" + rel; }
+inline std::string outputPath(const std::string& name) {
+  std::filesystem::create_directories(TETVR_TEST_OUTPUT);
+  return std::string(TETVR_TEST_OUTPUT) + "/" + name;
+}
+
+// Compares two images; on failure writes NAME.render.npy, NAME.reference.npy and NAME.diff.png.
+inline ImageDiff expectImagesClose(const Image& got, const Image& want, const std::string& name, double maxAbs,
+                                   double minPsnr) {
+  ImageDiff d = diffImages(got, want);
+  bool ok = d.maxAbs <= maxAbs && d.psnr >= minPsnr;
+  EXPECT_TRUE(ok) << name << ": max abs error " << d.maxAbs << " (limit " << maxAbs << "), mean " << d.meanAbs
+                  << ", PSNR " << d.psnr << " dB (limit " << minPsnr << ")";
+  if (!ok) {
+    writeNpy(outputPath(name + ".render.npy"), got);
+    writeNpy(outputPath(name + ".reference.npy"), want);
+    writeDiffPng(outputPath(name + ".diff.png"), got, want, d.maxAbs > 0 ? d.maxAbs : 1);
+  }
+  return d;
+}
+
+}  // namespace tetvr::test
