@@ -191,7 +191,11 @@ class VtuParser {
   // compressed) block. `raw` holds the bytes when they are not base64.
   std::string decodeBlock(std::string_view encoded, bool isBase64, const std::string& what) {
     size_t hs = m_header64 ? 8 : 4;
-    std::string bytes;
+    std::string bytes, packed;
+    if (isBase64 && encoded.size() && (std::isspace(uint8_t(encoded.front())) || std::isspace(uint8_t(encoded.back())))) {
+      packed = stripSpace(encoded);
+      encoded = packed;
+    }
     if (!isBase64) {
       bytes.assign(encoded);
     } else if (!m_compressed) {
