@@ -187,7 +187,7 @@ class LegacyParser {
     if (n < 0) m_in.fail(std::string("negative ") + what);
     // Absurd sizes: every value takes at least one byte in either mode.
     if (uint64_t(n) > m_in.remaining() + 1)
-      m_in.fail(std::string(what) + " " + std::to_string(n) + " is larger than the rest of the file");
+      m_in.fail(std::string(what) + " " + std::to_string(n) + " is larger than the rest of the file (truncated file or wrong count)");
     return n;
   }
   void skipMetadata() {
