@@ -23,7 +23,8 @@ build: configure
 
 demo: build
 	$(BUILD)/tetvr generate wing --cells 200000 --out $(BUILD)/demo_wing.vtu
-	$(BUILD)/tetvr render $(BUILD)/demo_wing.vtu --view iso --size 800x600 --out demo.png --stats $(BUILD)/demo_stats.json
+	$(BUILD)/tetvr render $(BUILD)/demo_wing.vtu --tf share/wing_tf.json --camera share/wing_camera.json \
+	  --size 800x600 --out demo.png --stats $(BUILD)/demo_stats.json
 	@echo "wrote demo.png"
 
 test: build

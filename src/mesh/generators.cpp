@@ -69,20 +69,22 @@ double mach(double x, double y, double z) {
   double win = y <= kSpan ? 1.0 : std::exp(-std::pow((y - kSpan) / 0.08, 2));
   double c = chord(std::min(y, kSpan)), xi = (x - xLe(std::min(y, kSpan))) / c;
   double zc = camber(std::clamp(xi, 0.0, 1.0)) * c;
-  // Supersonic pocket over the upper surface, ended by a shock.
+  // Supersonic pocket over the upper surface, ended by a shock; mild
+  // acceleration under the lower surface.
   double xs = 0.62 - 0.12 * ys;
-  double above = std::max(0.0, z - zc);
-  M += 0.42 * win * std::exp(-std::pow((xi - 0.35) / 0.32, 2)) * std::exp(-std::pow(above / (0.25 * c), 2)) *
-       0.5 * (1 - std::tanh((xi - xs) / 0.015)) * (z > zc - 0.02 ? 1.0 : 0.3);
-  // Lower surface and leading-edge stagnation.
-  M += 0.10 * win * std::exp(-std::pow((xi - 0.5) / 0.4, 2)) * std::exp(-std::pow(std::max(0.0, zc - z) / (0.2 * c), 2));
+  double dz = std::fabs(z - zc);
+  double chordwise = std::exp(-std::pow((xi - 0.35) / 0.3, 2));
+  if (z > zc)
+    M += 0.42 * win * chordwise * std::exp(-std::pow(dz / (0.3 * c), 2)) * 0.5 * (1 - std::tanh((xi - xs) / 0.015));
+  else
+    M += 0.10 * win * std::exp(-std::pow((xi - 0.5) / 0.4, 2)) * std::exp(-std::pow(dz / (0.2 * c), 2));
   double rle = std::hypot(x - xLe(std::min(y, kSpan)), z);
   M -= 0.65 * win * std::exp(-std::pow(rle / 0.035, 2));
   // Wake behind the trailing edge.
   double xte = xLe(std::min(y, kSpan)) + c;
   if (x > xte) {
     double wdt = 0.015 + 0.05 * (x - xte);
-    M -= 0.3 * win * std::exp(-std::pow((z - 0.02) / wdt, 2)) * std::exp(-(x - xte) / 2.5);
+    M -= 0.25 * win * std::exp(-std::pow((z - 0.02) / wdt, 2)) * std::exp(-(x - xte) / 1.5);
   }
   // Tip vortex, trailing from the tip.
   double xt = xLe(kSpan);

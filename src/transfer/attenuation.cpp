@@ -110,20 +110,43 @@ double dawson(double x) {
   return asymptotic(x, 1.0) * 0.5 / x;
 }
 
+// P(a, b) by Horner in a, truncated at total order N (error < max(a,b)^(N+1) / (N+1)!).
+template <int N>
+inline double smallP(double a, double b) {
+  double P = 0;
+  for (int r = N; r >= 0; --r) {
+    double inner = 0;
+    for (int t = N - r; t >= 0; --t) inner = inner * b + kSmall.c[r][t];
+    P = P * a + inner;
+  }
+  return P;
+}
+
+// 1 - exp(-m) for small m by nested Horner: m (1 - m/2 (1 - m/3 (...))).
+template <int N>
+inline double smallA(double m) {
+  static constexpr double inv[12] = {0, 1, 1.0 / 2, 1.0 / 3, 1.0 / 4, 1.0 / 5, 1.0 / 6, 1.0 / 7, 1.0 / 8, 1.0 / 9, 1.0 / 10, 1.0 / 11};
+  double A = 0;
+  for (int n = N; n >= 1; --n) A = m * inv[n] * (1.0 - A);
+  return A;
+}
+
 Attenuation attenuation(double a, double b) {
   if (a < 0) a = 0;
   if (b < 0) b = 0;
   const double m = 0.5 * (a + b);
-  if (a <= 0.125 && b <= 0.125) {
-    // Small optical depth: a polynomial, exact to ~1e-14, no cancellation.
-    double P = 0;
-    for (int r = kOrder; r >= 0; --r) {
-      double inner = 0;
-      for (int t = kOrder - r; t >= 0; --t) inner = inner * b + kSmall.c[r][t];
-      P = P * a + inner;
-    }
-    double A = 0;
-    for (int n = kOrder + 2; n >= 1; --n) A = m / n * (1.0 - A);  // 1 - e^-m by nested Horner
+  const double mx = a > b ? a : b;
+  // Small optical depth: polynomials exact to ~1e-14, no cancellation.
+  if (mx <= 0.006) {
+    double P = smallP<4>(a, b), A = smallA<6>(m);
+    return {P, A - P, A};
+  }
+  if (mx <= 0.032) {
+    double P = smallP<6>(a, b), A = smallA<8>(m);
+    return {P, A - P, A};
+  }
+  if (mx <= 0.125) {
+    double P = smallP<kOrder>(a, b), A = smallA<10>(m);
     return {P, A - P, A};
   }
   const double zeta = std::exp(-m);

@@ -28,10 +28,27 @@ PreIntegrator::PreIntegrator(const TransferFunction& tf) {
   m_intervals.push_back(make(m_breaks.front(), m_breaks.front()));  // s below the first point
   for (size_t i = 0; i + 1 < m_breaks.size(); ++i) m_intervals.push_back(make(m_breaks[i], m_breaks[i + 1]));
   m_intervals.push_back(make(m_breaks.back(), m_breaks.back()));  // above the last point
+  // A uniform lookup for the interval of a scalar value.
+  const int nbins = 1024;
+  m_lo = m_breaks.front();
+  double span = m_breaks.back() - m_lo;
+  m_invWidth = span > 0 ? nbins / span : 0;
+  m_bins.resize(nbins + 1);
+  for (int b = 0; b <= nbins; ++b) {
+    double s0 = span > 0 ? m_lo + b / m_invWidth : m_lo;
+    m_bins[size_t(b)] = int(std::upper_bound(m_breaks.begin(), m_breaks.end(), s0) - m_breaks.begin());
+  }
 }
 
 int PreIntegrator::intervalOf(double s) const {
-  return int(std::upper_bound(m_breaks.begin(), m_breaks.end(), s) - m_breaks.begin());
+  // The number of control points <= s.
+  const int n = int(m_breaks.size());
+  if (!(s >= m_lo)) return 0;
+  double f = (s - m_lo) * m_invWidth;
+  int k = f < double(m_bins.size() - 1) ? m_bins[size_t(f)] : n - 1;
+  while (k > 0 && m_breaks[size_t(k - 1)] > s) --k;  // guards rounding of the bin start
+  while (k < n && m_breaks[size_t(k)] <= s) ++k;
+  return k;
 }
 
 void PreIntegrator::integrate(double sf, double sb, double L, float out[4]) const {

@@ -22,6 +22,8 @@ class PreIntegrator {
   int intervalOf(double s) const;
   std::vector<double> m_breaks;       // sorted control-point positions
   std::vector<Interval> m_intervals;  // m_breaks.size() + 1 (clamped ends)
+  std::vector<int> m_bins;            // interval index at the start of each uniform bin
+  double m_lo = 0, m_invWidth = 0;
 };
 
 }  // namespace tetvr::transfer

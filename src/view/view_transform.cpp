@@ -39,12 +39,6 @@ int64_t ViewTransform::toFixed(double u) {
   return std::llround(u * kFixedOne);
 }
 
-double ViewTransform::rayLengthPerDepth(int i, int j) const {
-  if (m_parallel) return 1.0;
-  double a = rayA(i), b = rayB(j);
-  return std::sqrt(1.0 + a * a + b * b);
-}
-
 void ViewTransform::project(const std::vector<Node>& nodes, std::vector<ProjectedNode>& out,
                             std::vector<uint8_t>& behind) const {
   out.resize(nodes.size());

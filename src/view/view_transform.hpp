@@ -4,6 +4,7 @@
 // screen position is snapped to 1/65536 pixel (kFixedShift bits) so that the
 // edge functions of the scan converter are exact integers.
 #pragma once
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -62,7 +63,11 @@ class ViewTransform {
   double rayA(double i) const { return (i - m_cu) / m_k; }
   double rayB(double j) const { return -(j - m_cv) / m_k; }
   // World length of the ray per unit of depth at pixel (i, j).
-  double rayLengthPerDepth(int i, int j) const;
+  double rayLengthPerDepth(int i, int j) const {
+    if (m_parallel) return 1.0;
+    double a = rayA(i), b = rayB(j);
+    return std::sqrt(1.0 + a * a + b * b);
+  }
 
   void project(const std::vector<Node>& nodes, std::vector<ProjectedNode>& out, std::vector<uint8_t>& behind) const;
   // Conservative test: can anything inside `b` be visible?
