@@ -1,9 +1,17 @@
-// tetvr render MESH: render one view to PNG / NPY, with a stats file.
+// tetvr render MESH: one or several views, on one process or under mpiexec.
+// Rank 0 reads the mesh and scatters it round robin; every rank renders;
+// rank 0 writes the images and the stats.
+#include <unistd.h>
+
+#include <cmath>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
+#include "comm/communicator.hpp"
 #include "commands.hpp"
+#include "render/image_partition.hpp"
 #include "tetvr/renderer.hpp"
 
 namespace tetvr::cli {
@@ -22,13 +30,47 @@ void parseSize(const std::string& s, int& w, int& h) {
   if (w < 1 || h < 1 || w > 32768 || h > 32768) throw InputError("--size " + s + ": each side must lie in [1, 32768]");
 }
 
+namespace {
+
+std::string frameName(const std::string& path, int frame, int frames) {
+  if (frames <= 1 || path.empty()) return path;
+  char num[16];
+  std::snprintf(num, sizeof num, "_%03d", frame);
+  auto dot = path.find_last_of('.');
+  auto slash = path.find_last_of('/');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path + num;
+  return path.substr(0, dot) + num + path.substr(dot);
+}
+
+std::vector<std::string> splitList(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+// Rotates the camera about the focal point around the view-up axis.
+Camera orbit(const Camera& c, double angle) {
+  Vec3 axis = normalize(c.viewUp), d = c.position - c.focalPoint;
+  double cs = std::cos(angle), sn = std::sin(angle);
+  Vec3 r = cs * d + sn * cross(axis, d) + (dot(axis, d) * (1 - cs)) * axis;
+  Camera o = c;
+  o.position = c.focalPoint + r;
+  return o;
+}
+
+}  // namespace
+
 void addRender(CLI::App& app) {
-  auto* cmd = app.add_subcommand("render", "Render a mesh to an image");
+  auto* cmd = app.add_subcommand("render", "Render a mesh to images (run under mpiexec for P ranks)");
   struct Opts {
     std::string mesh, field, tf, camera, view = "iso", size = "512x512", out = "tetvr.png", raw, stats;
-    double zoom = 1.0, early = 0.999;
+    std::string interleave = "scanline";
+    double zoom = 1.0, early = 0.999999, debugDelay = 0;
     bool parallel = false, mergePoints = false, tfRescale = false;
-    int regions = 64;
+    int regions = 64, depth = 400, buffers = 2, poll = 4, orbit = 0;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("mesh", o->mesh, "Mesh file (.vtk, .vtu, .off)")->required();
@@ -37,44 +79,128 @@ void addRender(CLI::App& app) {
   cmd->add_option("--tf", o->tf, "Transfer function JSON (tetvr or ParaView preset format)");
   cmd->add_flag("--tf-rescale", o->tfRescale, "Map the transfer function's own range onto the field's range");
   cmd->add_option("--camera", o->camera, "Camera JSON (VTK conventions)");
-  cmd->add_option("--view", o->view, "View preset: +x -x +y -y +z -z iso")->capture_default_str();
+  cmd->add_option("--view", o->view, "View preset(s), comma-separated: +x -x +y -y +z -z iso")->capture_default_str();
+  cmd->add_option("--orbit", o->orbit, "Render N frames orbiting the scene about the view-up axis");
   cmd->add_option("--zoom", o->zoom, "Magnify about the focal point")->capture_default_str();
   cmd->add_flag("--parallel", o->parallel, "Orthographic projection for view presets");
   cmd->add_option("--size", o->size, "Image size WxH")->capture_default_str();
-  cmd->add_option("--out", o->out, "PNG output (composited over the background)")->capture_default_str();
+  cmd->add_option("--out", o->out, "PNG output (composited over the background); frames get _NNN")->capture_default_str();
   cmd->add_option("--raw", o->raw, "NPY output: float32 (H, W, 4) premultiplied RGBA of the volume alone");
   cmd->add_option("--stats", o->stats, "Stats JSON output");
   cmd->add_option("--regions", o->regions, "k-d tree regions")->capture_default_str();
+  cmd->add_option("--interleave", o->interleave, "Image partition over ranks: scanline or pixel")->capture_default_str();
+  cmd->add_option("--buffer-depth", o->depth, "Segments per message buffer")->capture_default_str();
+  cmd->add_option("--buffers", o->buffers, "Message buffers per destination")->capture_default_str();
+  cmd->add_option("--poll-interval", o->poll, "Cells scan-converted between polls for arrived buffers")->capture_default_str();
   cmd->add_option("--early-termination", o->early,
                   "Opacity at which a run hides what lies behind it (1 disables; max error 1 - value)")
       ->capture_default_str();
+  cmd->add_option("--debug-delay-us", o->debugDelay, "Testing: random delays up to this many us in sends and receives");
   cmd->callback([o] {
+    // Settings are checked on every rank alike, before any communication.
     int W, H;
     parseSize(o->size, W, H);
+    render::parseInterleave(o->interleave);
     if (!(o->early > 0 && o->early <= 1)) throw InputError("--early-termination must lie in (0, 1]");
     if (o->regions < 1) throw InputError("--regions must be at least 1");
-    TetrahedralizeOptions topt{o->field, o->mergePoints};
+    if (o->depth < 1) throw InputError("--buffer-depth must be at least 1");
+    if (o->buffers < 1) throw InputError("--buffers must be at least 1");
+    if (o->poll < 1) throw InputError("--poll-interval must be at least 1");
+    if (o->orbit < 0) throw InputError("--orbit must not be negative");
+    auto views = splitList(o->view);
+    if (o->camera.empty())
+      for (auto& v : views)
+        if (!isViewPreset(v)) throw InputError("unknown view '" + v + "' (expected +x, -x, +y, -y, +z, -z or iso)");
+
+    comm::Communicator comm;
+    const bool root = comm.rank() == 0;
+    TetMesh global;
     TetrahedralizeReport rep;
-    TetMesh mesh = loadTetMesh(o->mesh, topt, &rep);
-    if (rep.fieldFromCells)
-      std::cerr << "tetvr: note: cell array '" << rep.field << "' converted to point data by averaging\n";
-    if (rep.fieldIsMagnitude) std::cerr << "tetvr: note: vector array '" << rep.field << "' rendered as its magnitude\n";
-    Bounds b = mesh.bounds();
-    TransferFunction tf = o->tf.empty() ? defaultTransferFunction(mesh.scalarMin, mesh.scalarMax, b.diagonal())
-                                        : loadTransferFunction(o->tf);
-    if (o->tfRescale) tf.rescale(mesh.scalarMin, mesh.scalarMax);
-    if (tf.unitDistance <= 0) tf.unitDistance = b.diagonal() / 10.0;
-    Camera cam = o->camera.empty() ? presetCamera(o->view, b, o->parallel, double(W) / H) : loadCamera(o->camera);
-    if (o->zoom != 1.0) cam.zoom(o->zoom);
-    size_t cells = mesh.cells.size();
+    comm::rootOrFail(comm, [&] {
+      global = loadTetMesh(o->mesh, TetrahedralizeOptions{o->field, o->mergePoints}, &rep);
+      if (rep.fieldFromCells)
+        std::cerr << "tetvr: note: cell array '" << rep.field << "' converted to point data by averaging\n";
+      if (rep.fieldIsMagnitude) std::cerr << "tetvr: note: vector array '" << rep.field << "' rendered as its magnitude\n";
+    });
+    size_t cells = global.cells.size();
+    comm::DistributionReport dist;
+    TetMesh local = comm::distributeMesh(&global, comm, &dist);
     RenderOptions ropt;
     ropt.width = W, ropt.height = H, ropt.regions = o->regions, ropt.earlyTermination = o->early;
-    Renderer renderer(std::move(mesh), ropt);
-    FrameStats st;
-    Image img = renderer.render(cam, tf, &st);
-    if (!o->out.empty()) writePng(o->out, img, tf.background);
-    if (!o->raw.empty()) writeNpy(o->raw, img);
-    if (!o->stats.empty()) {
+    ropt.interleave = o->interleave, ropt.bufferDepth = o->depth, ropt.buffers = o->buffers;
+    ropt.pollInterval = o->poll, ropt.debugDelayUs = o->debugDelay;
+    double tSetup = comm.wtime();
+    Renderer renderer(std::move(local), ropt, &comm);
+    tSetup = comm.wtime() - tSetup;
+    Bounds b = renderer.bounds();
+    double smin = renderer.mesh().scalarMin, smax = renderer.mesh().scalarMax;
+
+    TransferFunction tf;
+    Camera base;
+    comm::rootOrFail(comm, [&] {
+      tf = o->tf.empty() ? defaultTransferFunction(smin, smax, b.diagonal()) : loadTransferFunction(o->tf);
+      if (!o->camera.empty()) base = loadCamera(o->camera);
+    });
+    // Every rank needs the same TF and cameras: rank 0 parsed them; share as JSON.
+    std::string tfj = comm.broadcastString(root ? tf.toJson().dump() : "", 0);
+    tf = parseTransferFunction(tfj, "transfer function");
+    if (o->tfRescale) tf.rescale(smin, smax);
+    if (tf.unitDistance <= 0) tf.unitDistance = b.diagonal() / 10.0;
+    std::vector<Camera> cams;
+    if (!o->camera.empty()) {
+      base = parseCamera(comm.broadcastString(root ? base.toJson().dump() : "", 0), "camera");
+      cams.push_back(base);
+    } else {
+      for (auto& v : views) cams.push_back(presetCamera(v, b, o->parallel, double(W) / H));
+    }
+    for (auto& c : cams)
+      if (o->zoom != 1.0) c.zoom(o->zoom);
+    if (o->orbit > 0) {
+      Camera start = cams.front();
+      cams.clear();
+      for (int f = 0; f < o->orbit; ++f) cams.push_back(orbit(start, 2 * M_PI * f / o->orbit));
+    }
+
+    nlohmann::json frames = nlohmann::json::array();
+    double total = 0;
+    const bool tty = root && isatty(2);
+    for (size_t f = 0; f < cams.size(); ++f) {
+      FrameStats st;
+      Image img = renderer.render(cams[f], tf, &st);
+      total += st.seconds;
+      // Per-rank figures, gathered on rank 0.
+      double mine[8] = {double(st.segments), double(st.segmentsSent), double(st.segmentsReceived),
+                        double(st.messagesSent), double(st.bytesSent), double(st.peakRuns), st.seconds,
+                        double(st.received)};
+      auto all = comm.gather(mine, 0);
+      if (root) {
+        int n = int(cams.size());
+        if (!o->out.empty()) writePng(frameName(o->out, int(f), n), img, tf.background);
+        if (!o->raw.empty()) writeNpy(frameName(o->raw, int(f), n), img);
+        nlohmann::json ranks = nlohmann::json::array();
+        for (int r = 0; r < comm.size(); ++r) {
+          const double* a = &all[size_t(r) * 8];
+          ranks.push_back({{"rank", r}, {"segments_generated", a[0]}, {"segments_sent", a[1]},
+                           {"segments_received", a[2]}, {"messages_sent", a[3]}, {"bytes_sent", a[4]},
+                           {"peak_unmerged_runs", a[5]}, {"time_s", a[6]}, {"segments_merged_in", a[7]},
+                           {"peak_unmerged_share", a[7] > 0 ? a[5] / a[7] : 0.0}});
+        }
+        frames.push_back({{"frame", f}, {"camera", cams[f].toJson()}, {"time_s", st.seconds},
+                          {"cells_visited", st.cells}, {"cells_culled", st.culledCells},
+                          {"cells_clipped", st.clippedCells}, {"regions_culled", st.culledRegions},
+                          {"segments", st.totalSegments}, {"segments_sent", st.totalSent},
+                          {"segments_received", st.totalReceived}, {"merges_rank0", st.merges},
+                          {"dropped_rank0", st.dropped}, {"composited_rank0", st.composited},
+                          {"peak_unmerged_runs_max", st.maxPeakRuns}, {"ranks", ranks}});
+        if (tty)
+          std::cerr << "\rtetvr: frame " << f + 1 << "/" << cams.size() << ", " << (f + 1) / total << " frames/s, "
+                    << (cams.size() - f - 1) * total / double(f + 1) << " s left   " << std::flush;
+      }
+    }
+    if (tty) std::cerr << "\n";
+    if (root && !o->stats.empty()) {
+      char host[256] = "";
+      gethostname(host, sizeof host - 1);
       nlohmann::json j;
       j["mesh"] = o->mesh;
       j["field"] = rep.field;
@@ -83,21 +209,24 @@ void addRender(CLI::App& app) {
       j["skipped_cells"] = {{"zero_volume", rep.zeroVolume}, {"lower_dimensional", rep.lowerDimensional}};
       j["inverted_cells"] = rep.inverted;
       j["merged_points"] = rep.mergedPoints;
-      j["image"] = {W, H};
-      j["camera"] = cam.toJson();
+      j["settings"] = {{"image", {W, H}}, {"regions", o->regions}, {"interleave", o->interleave},
+                       {"buffer_depth", o->depth}, {"buffers", o->buffers}, {"poll_interval", o->poll},
+                       {"early_termination", o->early}};
+      j["machine"] = {{"ranks", comm.size()}, {"host", host}, {"mpi", comm::mpiLibraryVersion()}};
+      j["distribution"] = {{"bytes_sent_by_rank0", dist.bytesSentTotal}, {"seconds", dist.seconds},
+                           {"bytes_per_cell", cells ? double(dist.bytesSentTotal + dist.bytesReceived) / double(cells) : 0}};
+      j["setup_s"] = tSetup;
       j["transfer_function"] = tf.toJson();
-      j["frame"] = {{"cells_visited", st.cells}, {"cells_culled", st.culledCells}, {"cells_clipped", st.clippedCells},
-                    {"regions_culled", st.culledRegions}, {"segments", st.segments}, {"merges", st.merges},
-                    {"dropped", st.dropped}, {"composited", st.composited}, {"peak_unmerged_runs", st.peakRuns},
-                    {"time_s", st.seconds}, {"project_s", st.projectSeconds}, {"scan_merge_s", st.scanSeconds},
-                    {"composite_s", st.compositeSeconds}};
-      j["peak_memory_bytes"] = peakResidentBytes();
+      j["frames"] = frames;
+      j["time_s"] = total;
+      j["peak_memory_bytes_rank0"] = peakResidentBytes();
       std::ofstream out(o->stats);
       if (!out) throw InputError(o->stats + ": cannot write stats");
       out << j.dump(2) << "\n";
     }
-    std::cerr << "tetvr: " << cells << " cells, " << st.segments << " segments, " << st.merges << " merges, "
-              << st.seconds << " s\n";
+    if (root)
+      std::cerr << "tetvr: " << cells << " cells on " << comm.size() << " rank(s), " << cams.size() << " frame(s), "
+                << total / double(cams.size()) << " s per frame\n";
   });
 }
 

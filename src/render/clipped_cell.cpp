@@ -229,8 +229,8 @@ void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, 
     if (vt.parallel()) hv = d, hsv = sv;
     else hv = 1.0 / d, hsv = sv / d;
   };
-  auto sink = [&](uint32_t pixel, float zin, float zout, const float* rgba) {
-    out.push_back({pixel, zin, zout, rgba[0], rgba[1], rgba[2], rgba[3]});
+  auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* rgba) {
+    out.push_back({y * uint32_t(vt.width()) + x, zin, zout, rgba[0], rgba[1], rgba[2], rgba[3]});
   };
   for (int64_t y = y0; y <= y1; ++y)
     for (int64_t x = x0; x <= x1; ++x) {

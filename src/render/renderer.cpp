@@ -1,12 +1,17 @@
-// The frame loop of one process: project the nodes, visit the k-d regions in
-// front-to-back order, scan-convert each cell and merge its segments into the
-// per-pixel run lists, then composite every pixel.
+// The frame loop: project this rank's nodes, visit the k-d regions in the same
+// front-to-back order on every rank, scan-convert each cell and route its
+// segments (own pixels are merged directly, others go into the exchange),
+// poll for arrived buffers every few cells, finish the exchange, composite
+// the owned pixels and gather them on rank 0.
 #include "tetvr/renderer.hpp"
 
 #include <chrono>
 #include <fstream>
 
+#include "comm/communicator.hpp"
+#include "comm/segment_exchange.hpp"
 #include "partition/kd_tree.hpp"
+#include "render/image_partition.hpp"
 #include "render/scan_converter.hpp"
 #include "render/segment_store.hpp"
 
@@ -18,63 +23,129 @@ static double since(Clock::time_point t) { return std::chrono::duration<double>(
 struct Renderer::Impl {
   TetMesh mesh;
   RenderOptions options;
+  render::Interleave interleave;
   SerialCollective serial;
-  Collective* comm;
+  Collective* coll;
+  comm::Communicator* comm = nullptr;
   partition::KdTree tree;
   Bounds bounds;
   std::vector<view::ProjectedNode> proj;
   std::vector<uint8_t> behind;
+  std::unique_ptr<comm::SegmentExchange> exchange;
+  // Set for the duration of a frame, for the exchange's delivery callback.
+  render::SegmentStore* store = nullptr;
+  const render::ImagePartition* part = nullptr;
 };
 
-Renderer::Renderer(TetMesh mesh, const RenderOptions& options, Collective* comm) : m_impl(new Impl) {
+Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicator* comm) : m_impl(new Impl) {
   Impl& m = *m_impl;
   m.mesh = std::move(mesh);
   m.options = options;
-  m.comm = comm ? comm : &m.serial;
+  m.comm = comm && comm->size() > 1 ? comm : nullptr;
+  m.coll = comm ? static_cast<Collective*>(comm) : &m.serial;
   if (options.width < 1 || options.height < 1 || options.width > 32768 || options.height > 32768)
     throw InputError("image size must be between 1x1 and 32768x32768");
-  m.tree = partition::buildKdTree(m.mesh, options.regions, *m.comm);
+  if (options.regions < 1) throw InputError("--regions must be at least 1");
+  if (options.bufferDepth < 1) throw InputError("--buffer-depth must be at least 1");
+  if (options.buffers < 1) throw InputError("--buffers must be at least 1");
+  if (options.pollInterval < 1) throw InputError("--poll-interval must be at least 1");
+  if (!(options.earlyTermination > 0 && options.earlyTermination <= 1))
+    throw InputError("--early-termination must lie in (0, 1]");
+  m.interleave = render::parseInterleave(options.interleave);
+  m.tree = partition::buildKdTree(m.mesh, options.regions, *m.coll);
   for (auto& r : m.tree.regions) m.bounds.extend(r.cellBounds);
+  if (m.comm) {
+    comm::ExchangeOptions eo;
+    eo.depth = options.bufferDepth;
+    eo.buffers = options.buffers;
+    eo.debugDelayUs = options.debugDelayUs;
+    m.exchange = std::make_unique<comm::SegmentExchange>(*m.comm, eo, [&m](const RaySegment* s, size_t n) {
+      const uint32_t W = uint32_t(m.options.width);
+      for (size_t i = 0; i < n; ++i) {
+        uint32_t x = s[i].pixel % W, y = s[i].pixel / W;
+        m.store->insert(m.part->local(x, y), s[i]);
+      }
+    });
+  }
 }
 
 Renderer::~Renderer() = default;
 const TetMesh& Renderer::mesh() const { return m_impl->mesh; }
 Bounds Renderer::bounds() const { return m_impl->bounds; }
 uint64_t Renderer::treeHash() const { return m_impl->tree.hash(); }
+int Renderer::regionCount() const { return int(m_impl->tree.regions.size()); }
 
 Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameStats* stats) {
   Impl& m = *m_impl;
   auto t0 = Clock::now();
   FrameStats st;
   const int W = m.options.width, H = m.options.height;
+  const int P = m.coll->size(), me = m.coll->rank();
   view::ViewTransform vt(camera, W, H, m.bounds);
   vt.project(m.mesh.nodes, m.proj, m.behind);
   transfer::PreIntegrator pre(tf);
+  render::ImagePartition part(W, H, P, me, m.interleave);
+  render::SegmentStore store(part.ownedCount(), float(m.options.earlyTermination));
+  m.store = &store;
+  m.part = &part;
   st.projectSeconds = since(t0);
 
   auto t1 = Clock::now();
   render::FrameContext fc{&vt, m.mesh.nodes.data(), m.proj.data(), m.behind.data(), &pre};
-  render::SegmentStore store(size_t(W) * size_t(H), float(m.options.earlyTermination));
-  auto sink = [&](uint32_t pixel, float zin, float zout, const float* c) {
-    store.insert(pixel, zin, zout, c[0], c[1], c[2], c[3]);
-  };
   render::ScanCounters sc;
   std::vector<RaySegment> scratch;
-  for (int r : m.tree.viewOrder(vt.eye(), vt.forward(), vt.parallel())) {
-    const auto& reg = m.tree.regions[size_t(r)];
-    if (!vt.mayBeVisible(reg.cellBounds)) {
-      ++st.culledRegions;
-      continue;
+  const auto order = m.tree.viewOrder(vt.eye(), vt.forward(), vt.parallel());
+  if (!m.exchange) {
+    auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
+      store.insert(y * uint32_t(W) + x, zin, zout, c[0], c[1], c[2], c[3]);
+    };
+    for (int r : order) {
+      const auto& reg = m.tree.regions[size_t(r)];
+      if (!vt.mayBeVisible(reg.cellBounds)) {
+        ++st.culledRegions;
+        continue;
+      }
+      for (uint32_t c = reg.begin; c < reg.end; ++c) render::scanConvertCell(fc, m.mesh.cells[c], sink, sc, scratch);
     }
-    for (uint32_t c = reg.begin; c < reg.end; ++c) render::scanConvertCell(fc, m.mesh.cells[c], sink, sc, scratch);
+  } else {
+    comm::SegmentExchange& ex = *m.exchange;
+    ex.beginFrame();
+    auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
+      int dest = part.owner(x, y);
+      if (dest == me) store.insert(part.local(x, y), zin, zout, c[0], c[1], c[2], c[3]);
+      else ex.push(dest, RaySegment{y * uint32_t(W) + x, zin, zout, c[0], c[1], c[2], c[3]});
+    };
+    const uint32_t pollEvery = uint32_t(m.options.pollInterval);
+    uint32_t sincePoll = 0;
+    for (int r : order) {
+      const auto& reg = m.tree.regions[size_t(r)];
+      if (!vt.mayBeVisible(reg.cellBounds)) {
+        ++st.culledRegions;
+        continue;
+      }
+      for (uint32_t c = reg.begin; c < reg.end; ++c) {
+        render::scanConvertCell(fc, m.mesh.cells[c], sink, sc, scratch);
+        if (++sincePoll == pollEvery) {
+          sincePoll = 0;
+          ex.poll();
+        }
+      }
+    }
+    auto te = Clock::now();
+    ex.finish();
+    st.exchangeSeconds = since(te);
+    const auto& k = ex.counters();
+    st.segmentsSent = k.segmentsSent;
+    st.segmentsReceived = k.segmentsReceived;
+    st.messagesSent = k.messagesSent;
+    st.bytesSent = k.bytesSent;
   }
   st.scanSeconds = since(t1);
 
   auto t2 = Clock::now();
-  Image img(W, H);
-  for (uint32_t p = 0; p < uint32_t(W) * uint32_t(H); ++p) store.composite(p, &img.rgba[size_t(p) * 4]);
+  std::vector<float> local(part.ownedCount() * 4);
+  for (uint32_t p = 0; p < uint32_t(part.ownedCount()); ++p) store.composite(p, &local[size_t(p) * 4]);
   st.compositeSeconds = since(t2);
-
   st.cells = sc.cells;
   st.culledCells = sc.culled;
   st.clippedCells = sc.clipped;
@@ -83,6 +154,42 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   st.dropped = store.counters().dropped;
   st.composited = store.composited();
   st.peakRuns = store.counters().peakRuns;
+  st.received = store.counters().received;
+  m.store = nullptr;
+  m.part = nullptr;
+
+  Image img;
+  auto t3 = Clock::now();
+  if (!m.comm) {
+    img = Image(W, H);
+    img.rgba = std::move(local);
+    st.totalSegments = st.segments, st.maxPeakRuns = st.peakRuns, st.totalStoreReceived = st.received;
+  } else {
+    std::vector<int> counts;
+    std::vector<float> all = m.comm->gatherFloats(local, 0, &counts);
+    if (me == 0) {
+      img = Image(W, H);
+      size_t off = 0;
+      for (int r = 0; r < P; ++r) {
+        auto px = render::ImagePartition::pixelsOf(W, H, P, r, m.interleave);
+        for (size_t i = 0; i < px.size(); ++i)
+          for (int c = 0; c < 4; ++c) img.rgba[size_t(px[i]) * 4 + size_t(c)] = all[off + i * 4 + size_t(c)];
+        off += px.size() * 4;
+      }
+    }
+    // Nothing is lost: every segment sent was received and merged.
+    uint64_t sums[4] = {st.segments, st.segmentsSent, st.segmentsReceived, st.received};
+    m.comm->allreduceSumU64(sums);
+    uint64_t peak = st.peakRuns;
+    m.comm->allreduceMaxU64({&peak, 1});
+    st.totalSegments = sums[0], st.totalSent = sums[1], st.totalReceived = sums[2], st.totalStoreReceived = sums[3];
+    st.maxPeakRuns = peak;
+    if (sums[1] != sums[2] || sums[0] != sums[3])
+      throw std::runtime_error("segment exchange lost segments: " + std::to_string(sums[1]) + " sent, " +
+                               std::to_string(sums[2]) + " received; " + std::to_string(sums[0]) + " generated, " +
+                               std::to_string(sums[3]) + " merged");
+  }
+  st.gatherSeconds = since(t3);
   st.seconds = since(t0);
   if (stats) *stats = st;
   return img;

@@ -84,7 +84,7 @@ inline void emitSegment(const FrameContext& f, int x, int y, double hF, double h
   float rgba[4];
   f.pre->integrate(sF, sB, L > 0 ? L : 0.0, rgba);
   ++k.segments;
-  sink(uint32_t(y) * uint32_t(f.view->width()) + uint32_t(x), zin, zout, rgba);
+  sink(uint32_t(x), uint32_t(y), zin, zout, rgba);
 }
 
 template <class Int, class Sink>
@@ -169,7 +169,7 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
   }
 }
 
-// Scan-converts one cell into segments passed to sink(pixel, zin, zout, rgba).
+// Scan-converts one cell into segments passed to sink(x, y, zin, zout, rgba).
 template <class Sink>
 void scanConvertCell(const FrameContext& f, const Cell& cell, Sink& sink, ScanCounters& k,
                      std::vector<RaySegment>& scratch) {
@@ -185,9 +185,10 @@ void scanConvertCell(const FrameContext& f, const Cell& cell, Sink& sink, ScanCo
     ++k.clipped;
     scratch.clear();
     scanConvertClipped(f, id, sigma, scratch);
+    const uint32_t W = uint32_t(f.view->width());
     for (auto& s : scratch) {
       float rgba[4] = {s.r, s.g, s.b, s.a};
-      sink(s.pixel, s.zin, s.zout, rgba);
+      sink(s.pixel % W, s.pixel / W, s.zin, s.zout, rgba);
     }
     k.segments += scratch.size();
     return;

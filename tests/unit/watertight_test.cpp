@@ -33,7 +33,9 @@ Result renderRuns(const TetMesh& m, const Camera& cam, int W, int H) {
   render::SegmentStore store(size_t(W) * size_t(H), 2.0f);
   render::ScanCounters k;
   std::vector<RaySegment> scratch;
-  auto sink = [&](uint32_t p, float zin, float zout, const float* c) { store.insert(p, zin, zout, c[0], c[1], c[2], c[3]); };
+  auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
+    store.insert(y * uint32_t(W) + x, zin, zout, c[0], c[1], c[2], c[3]);
+  };
   for (auto& c : m.cells) render::scanConvertCell(fc, c, sink, k, scratch);
   Result r;
   for (uint32_t p = 0; p < uint32_t(W * H); ++p) {

@@ -1,0 +1,210 @@
+#include "comm/segment_exchange.hpp"
+
+#include <mpi.h>
+#include <time.h>
+
+#include <algorithm>
+#include <random>
+#include <sched.h>
+
+#include "comm/communicator.hpp"
+#include "comm/mpi_check.hpp"
+
+namespace tetvr::comm {
+namespace {
+
+constexpr int kSegmentTag = 31;  // segment buffers of the current frame
+
+// Waiting without spinning: a few yields, then sleeps that grow to 200 us.
+class Backoff {
+ public:
+  void reset() { m_idle = 0; }
+  void idle() {
+    if (++m_idle < 8) {
+      sched_yield();
+      return;
+    }
+    long us = std::min(200L, 5L << std::min(5, (m_idle - 8) / 4));
+    timespec ts{0, us * 1000};
+    nanosleep(&ts, nullptr);
+  }
+
+ private:
+  int m_idle = 0;
+};
+
+}  // namespace
+
+struct SegmentExchange::Impl {
+  int rank = 0, size = 1;
+  std::vector<MPI_Request> sendReq;
+  std::vector<MPI_Request> recvReq;
+  std::vector<std::vector<RaySegment>> recvBuf;
+  std::vector<int> indices;
+  std::vector<MPI_Status> statuses;
+  Deliver deliver;
+  double delayUs = 0;
+  std::mt19937 rng;
+  Backoff backoff;
+
+  void delay() {
+    if (delayUs <= 0) return;
+    long ns = long(std::uniform_real_distribution<double>(0, delayUs)(rng) * 1000);
+    timespec ts{0, ns};
+    nanosleep(&ts, nullptr);
+  }
+  void post(size_t i, size_t bytes) {
+    checkMpi(MPI_Irecv(recvBuf[i].data(), int(bytes), MPI_BYTE, MPI_ANY_SOURCE, kSegmentTag, MPI_COMM_WORLD, &recvReq[i]),
+             "MPI_Irecv");
+  }
+};
+
+SegmentExchange::SegmentExchange(Communicator& comm, const ExchangeOptions& o, Deliver deliver)
+    : m_impl(new Impl), m_depth(o.depth), m_nbuf(o.buffers) {
+  if (o.depth < 1) throw InputError("--buffer-depth must be at least 1");
+  if (o.buffers < 1) throw InputError("--buffers must be at least 1");
+  if (size_t(o.depth) * sizeof(RaySegment) > size_t(1) << 30) throw InputError("--buffer-depth is too large");
+  Impl& m = *m_impl;
+  m.rank = comm.rank();
+  m.size = comm.size();
+  m.deliver = std::move(deliver);
+  m.delayUs = o.debugDelayUs;
+  m.rng.seed(o.seed + unsigned(m.rank) * 7919u);
+  m_out.resize(size_t(m.size));
+  m_storage.resize(size_t(m.size) * size_t(m_nbuf) * size_t(m_depth));
+  m.sendReq.assign(size_t(m.size) * size_t(m_nbuf), MPI_REQUEST_NULL);
+  size_t R = size_t(std::clamp(m.size, 4, 32));
+  m.recvReq.assign(R, MPI_REQUEST_NULL);
+  m.recvBuf.assign(R, std::vector<RaySegment>(size_t(m_depth)));
+  m.indices.resize(R);
+  m.statuses.resize(R);
+}
+
+SegmentExchange::~SegmentExchange() {
+  // A frame that threw midway: cancel what is still posted.
+  for (auto& r : m_impl->recvReq)
+    if (r != MPI_REQUEST_NULL) {
+      MPI_Cancel(&r);
+      MPI_Request_free(&r);
+    }
+}
+
+void SegmentExchange::beginFrame() {
+  Impl& m = *m_impl;
+  m_counters = {};
+  for (auto& o : m_out) o = {};
+  for (size_t i = 0; i < m.recvReq.size(); ++i) m.post(i, size_t(m_depth) * sizeof(RaySegment));
+}
+
+size_t SegmentExchange::poll() {
+  Impl& m = *m_impl;
+  size_t total = 0;
+  while (true) {
+    double t0 = MPI_Wtime();
+    int count = 0;
+    checkMpi(MPI_Testsome(int(m.recvReq.size()), m.recvReq.data(), &count, m.indices.data(), m.statuses.data()),
+             "MPI_Testsome");
+    m_counters.pollSeconds += MPI_Wtime() - t0;
+    if (count <= 0) break;  // MPI_UNDEFINED when nothing is posted
+    for (int k = 0; k < count; ++k) {
+      size_t i = size_t(m.indices[size_t(k)]);
+      int bytes = 0;
+      MPI_Get_count(&m.statuses[size_t(k)], MPI_BYTE, &bytes);
+      size_t n = size_t(bytes) / sizeof(RaySegment);
+      m.delay();
+      m.deliver(m.recvBuf[i].data(), n);
+      m_counters.segmentsReceived += n;
+      ++m_counters.messagesReceived;
+      double t1 = MPI_Wtime();
+      m.post(i, size_t(m_depth) * sizeof(RaySegment));
+      m_counters.recvSeconds += MPI_Wtime() - t1;
+    }
+    total += size_t(count);
+  }
+  return total;
+}
+
+void SegmentExchange::sendCurrent(int dest) {
+  Impl& m = *m_impl;
+  Out& o = m_out[size_t(dest)];
+  size_t idx = size_t(dest) * size_t(m_nbuf) + size_t(o.slot);
+  m.delay();
+  double t0 = MPI_Wtime();
+  checkMpi(MPI_Issend(&m_storage[idx * size_t(m_depth)], int(o.n * sizeof(RaySegment)), MPI_BYTE, dest, kSegmentTag,
+                      MPI_COMM_WORLD, &m.sendReq[idx]),
+           "MPI_Issend");
+  m_counters.sendSeconds += MPI_Wtime() - t0;
+  ++m_counters.messagesSent;
+  m_counters.segmentsSent += o.n;
+  m_counters.bytesSent += uint64_t(o.n) * sizeof(RaySegment);
+  o.n = 0;
+  o.slot = (o.slot + 1) % m_nbuf;
+  size_t next = size_t(dest) * size_t(m_nbuf) + size_t(o.slot);
+  if (m.sendReq[next] == MPI_REQUEST_NULL) return;
+  int done = 0;
+  checkMpi(MPI_Test(&m.sendReq[next], &done, MPI_STATUS_IGNORE), "MPI_Test");
+  if (done) return;
+  // Every buffer to `dest` is in flight: merge incoming work until one is free.
+  ++m_counters.blockedSends;
+  double w0 = MPI_Wtime();
+  m.backoff.reset();
+  while (true) {
+    if (poll() > 0) m.backoff.reset();
+    checkMpi(MPI_Test(&m.sendReq[next], &done, MPI_STATUS_IGNORE), "MPI_Test");
+    if (done) break;
+    m.backoff.idle();
+  }
+  m_counters.sendWaitSeconds += MPI_Wtime() - w0;
+}
+
+void SegmentExchange::finish() {
+  Impl& m = *m_impl;
+  for (int d = 0; d < m.size; ++d)
+    if (m_out[size_t(d)].n > 0) sendCurrent(d);
+  double t0 = MPI_Wtime();
+  MPI_Request barrier = MPI_REQUEST_NULL;
+  bool inBarrier = false;
+  double tb = 0;
+  m.backoff.reset();
+  while (true) {
+    bool progressed = poll() > 0;
+    int done = 0;
+    if (!inBarrier) {
+      checkMpi(MPI_Testall(int(m.sendReq.size()), m.sendReq.data(), &done, MPI_STATUSES_IGNORE), "MPI_Testall");
+      if (done) {
+        // Every message this rank sent has been matched: join the consensus.
+        checkMpi(MPI_Ibarrier(MPI_COMM_WORLD, &barrier), "MPI_Ibarrier");
+        inBarrier = true;
+        tb = MPI_Wtime();
+        m_counters.recvWaitSeconds += tb - t0;
+        progressed = true;
+      }
+    } else {
+      checkMpi(MPI_Test(&barrier, &done, MPI_STATUS_IGNORE), "MPI_Test");
+      if (done) break;
+    }
+    if (progressed) m.backoff.reset();
+    else m.backoff.idle();
+  }
+  // All messages of the frame are matched: cancel the idle receives and
+  // deliver any that matched but had not been tested yet.
+  for (size_t i = 0; i < m.recvReq.size(); ++i) {
+    if (m.recvReq[i] == MPI_REQUEST_NULL) continue;
+    checkMpi(MPI_Cancel(&m.recvReq[i]), "MPI_Cancel");
+    MPI_Status st;
+    checkMpi(MPI_Wait(&m.recvReq[i], &st), "MPI_Wait");
+    int cancelled = 0;
+    MPI_Test_cancelled(&st, &cancelled);
+    if (!cancelled) {
+      int bytes = 0;
+      MPI_Get_count(&st, MPI_BYTE, &bytes);
+      size_t n = size_t(bytes) / sizeof(RaySegment);
+      m.deliver(m.recvBuf[i].data(), n);
+      m_counters.segmentsReceived += n;
+      ++m_counters.messagesReceived;
+    }
+  }
+  m_counters.syncWaitSeconds += MPI_Wtime() - tb;
+}
+
+}  // namespace tetvr::comm

@@ -1,0 +1,82 @@
+// The asynchronous, double-buffered segment exchange of section 6 of the
+// paper. Segments for another rank's pixels go into that destination's
+// current buffer of `depth` segments; a full buffer is sent with a
+// non-blocking synchronous send while scan conversion fills its companion
+// (`buffers` per destination). poll() merges whatever has arrived in the
+// pre-posted receives. When every buffer to a destination is still in flight,
+// the rank keeps receiving and merging until one completes: that is what makes
+// the scheme deadlock-free (every rank always drains its input).
+//
+// Termination (Hoefler, Siebert and Lumsdaine's non-blocking consensus): once
+// a rank has no cells left it flushes its partial buffers and keeps merging;
+// when all its synchronous sends have been matched it enters a non-blocking
+// barrier; when the barrier completes every message of the frame has been
+// matched, and the remaining posted receives are cancelled (delivering any
+// that had matched). Waits back off with short sleeps instead of spinning, so
+// oversubscribed runs stay fast.
+//
+// This header does not include <mpi.h>.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "tetvr/types.hpp"
+
+namespace tetvr::comm {
+
+class Communicator;
+
+struct ExchangeOptions {
+  int depth = 400;           // segments per buffer
+  int buffers = 2;           // buffers per destination
+  double debugDelayUs = 0;   // tests: random delay before sends and after receives
+  unsigned seed = 1;
+};
+
+struct ExchangeCounters {
+  uint64_t segmentsSent = 0, segmentsReceived = 0;
+  uint64_t messagesSent = 0, messagesReceived = 0, bytesSent = 0;
+  uint64_t blockedSends = 0;  // times every buffer to a destination was in flight
+  double sendWaitSeconds = 0, recvWaitSeconds = 0, syncWaitSeconds = 0;
+  double pollSeconds = 0, sendSeconds = 0, recvSeconds = 0;
+};
+
+class SegmentExchange {
+ public:
+  using Deliver = std::function<void(const RaySegment*, size_t)>;
+  SegmentExchange(Communicator& comm, const ExchangeOptions& options, Deliver deliver);
+  ~SegmentExchange();
+  SegmentExchange(const SegmentExchange&) = delete;
+  SegmentExchange& operator=(const SegmentExchange&) = delete;
+
+  // Starts a frame: posts the receives, resets the counters.
+  void beginFrame();
+  // Appends a segment for rank `dest` (never this rank).
+  void push(int dest, const RaySegment& s) {
+    Out& o = m_out[size_t(dest)];
+    m_storage[(size_t(dest) * size_t(m_nbuf) + size_t(o.slot)) * size_t(m_depth) + o.n] = s;
+    if (++o.n == uint32_t(m_depth)) sendCurrent(dest);
+  }
+  // Merges every buffer that has arrived; returns how many.
+  size_t poll();
+  // No cells left: flush, merge until the whole exchange is complete.
+  void finish();
+  const ExchangeCounters& counters() const { return m_counters; }
+
+ private:
+  struct Out {
+    uint32_t n = 0;
+    int slot = 0;
+  };
+  void sendCurrent(int dest);
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+  std::vector<Out> m_out;
+  std::vector<RaySegment> m_storage;
+  int m_depth, m_nbuf;
+  ExchangeCounters m_counters;
+};
+
+}  // namespace tetvr::comm

@@ -1,0 +1,40 @@
+// Which rank owns which pixel (section 3): scanline interleaving (row y to
+// rank y mod P) or a pixel interleave, (x + y q) mod P with q = floor(sqrt(P)),
+// which spreads any q x q block of pixels over q^2 ranks (hot spots). Each rank
+// keeps run lists only for its own pixels, numbered in raster order.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace tetvr::render {
+
+enum class Interleave { Scanline, Pixel };
+Interleave parseInterleave(const std::string& s);  // throws InputError
+const char* interleaveName(Interleave i);
+
+class ImagePartition {
+ public:
+  ImagePartition(int width, int height, int ranks, int rank, Interleave mode);
+  int owner(uint32_t x, uint32_t y) const {
+    if (m_mode == Interleave::Scanline) return m_rowOwner[y];
+    return int((x + m_rowShift[y]) % uint32_t(m_P));
+  }
+  // Local index of pixel (x, y) on its owner `rank` (only valid for this rank's pixels).
+  uint32_t local(uint32_t x, uint32_t y) const {
+    if (m_mode == Interleave::Scanline) return m_rowBase[y] + x;
+    return m_rowBase[y] + (x - m_rowFirst[y]) / uint32_t(m_P);
+  }
+  size_t ownedCount() const { return m_owned; }
+  // The global pixels of `rank` in its local order.
+  static std::vector<uint32_t> pixelsOf(int width, int height, int ranks, int rank, Interleave mode);
+
+ private:
+  int m_W, m_H, m_P, m_rank;
+  Interleave m_mode;
+  std::vector<int> m_rowOwner;
+  std::vector<uint32_t> m_rowShift, m_rowBase, m_rowFirst;
+  size_t m_owned = 0;
+};
+
+}  // namespace tetvr::render
