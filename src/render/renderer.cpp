@@ -139,6 +139,9 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
     st.segmentsReceived = k.segmentsReceived;
     st.messagesSent = k.messagesSent;
     st.bytesSent = k.bytesSent;
+    st.blockedSends = k.blockedSends;
+    st.sendWaitSeconds = k.sendWaitSeconds, st.recvWaitSeconds = k.recvWaitSeconds;
+    st.syncWaitSeconds = k.syncWaitSeconds, st.pollSeconds = k.pollSeconds;
   }
   st.scanSeconds = since(t1);
 
