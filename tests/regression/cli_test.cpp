@@ -17,7 +17,9 @@ struct Run {
 };
 
 Run run(const std::string& args) {
-  std::string log = tetvr::test::outputPath("cli.log");
+  static int calls = 0;
+  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
+  std::string log = tetvr::test::outputPath(std::string("cli.") + info->name() + "." + std::to_string(++calls) + ".log");
   int st = std::system((std::string(TETVR_CLI) + " " + args + " > " + log + " 2>&1").c_str());
   std::ifstream in(log);
   std::stringstream ss;
