@@ -23,3 +23,36 @@ target_link_libraries(tetvr_regression_tests PRIVATE tetvr tetvr_reference GTest
 target_compile_definitions(tetvr_regression_tests PRIVATE ${TEST_DEFS})
 add_dependencies(tetvr_regression_tests tetvr_cli)
 gtest_discover_tests(tetvr_regression_tests PROPERTIES LABELS regression DISCOVERY_TIMEOUT 60)
+
+# Tests at several rank counts, oversubscribed on a small machine.
+add_executable(tetvr_mpi_check mpi/mpi_image_check.cpp)
+target_include_directories(tetvr_mpi_check PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(tetvr_mpi_check PRIVATE tetvr tetvr_warnings)
+target_compile_definitions(tetvr_mpi_check PRIVATE ${TEST_DEFS})
+set(TETVR_MPI_ENV OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1)
+foreach(np 1 2 3 4 5 7 8)
+  add_test(NAME mpi.images.np${np}
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_mpi_check>)
+  set_tests_properties(mpi.images.np${np} PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2)
+endforeach()
+foreach(np 4 8)
+  add_test(NAME mpi.stress.np${np}
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_mpi_check> --stress)
+  set_tests_properties(mpi.stress.np${np} PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2)
+endforeach()
+# Bad settings: a clear error on rank 0 and a clean exit of every rank.
+foreach(bad "--buffer-depth;0;buffer-depth" "--regions;0;regions" "--interleave;diagonal;interleave" "--poll-interval;0;poll-interval")
+  list(GET bad 0 opt)
+  list(GET bad 1 val)
+  list(GET bad 2 name)
+  add_test(NAME mpi.bad_setting.${name}.np3
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_cli> render
+                   ${PROJECT_SOURCE_DIR}/../shared/data/vtk_post_small/post.vtk ${opt} ${val} --out "")
+  set_tests_properties(mpi.bad_setting.${name}.np3 PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT "${TETVR_MPI_ENV}"
+                       PASS_REGULAR_EXPRESSION "tetvr: error: --${name}")
+endforeach()
+add_test(NAME mpi.bad_file.np3
+         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_cli> render
+                 ${CMAKE_CURRENT_BINARY_DIR}/no-such-mesh.vtk --out "")
+set_tests_properties(mpi.bad_file.np3 PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT "${TETVR_MPI_ENV}"
+                     PASS_REGULAR_EXPRESSION "no-such-mesh.vtk: cannot open")

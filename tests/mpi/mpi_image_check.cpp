@@ -1,0 +1,148 @@
+// Distributed equals serial: run under mpiexec at any P. Rank 0 renders every
+// scene with a single-process renderer; all ranks then render the same scenes
+// from the round-robin distribution with many exchange settings, and every
+// image must equal the single-rank one within 1e-5. Also checks that the k-d
+// tree is identical on all ranks and that no segment is lost.
+//   tetvr_mpi_check [--stress]   (--stress: buffer depth 1, random delays,
+//                                 an extreme hot spot, P > image rows)
+#include <mpi.h>
+
+#include <cstring>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "comm/communicator.hpp"
+#include "tetvr/generate.hpp"
+#include "tetvr/renderer.hpp"
+
+using namespace tetvr;
+
+namespace {
+
+struct Settings {
+  const char* interleave;
+  int depth, poll, regions;
+  double delayUs;
+};
+
+struct Scene {
+  std::string name;
+  TetMesh mesh;  // rank 0 only
+  std::vector<std::pair<std::string, Camera>> cameras;
+  int W, H;
+};
+
+int failures = 0, checks = 0;
+
+void check(bool ok, const std::string& what) {
+  ++checks;
+  if (!ok) {
+    ++failures;
+    std::cerr << "FAIL: " << what << "\n";
+  }
+}
+
+TransferFunction tfFor(const TetMesh& m) {
+  TransferFunction tf = defaultTransferFunction(m.scalarMin, m.scalarMax, m.bounds().diagonal());
+  double lo = m.scalarMin, w = m.scalarMax - m.scalarMin;
+  tf.opacity = {{lo, 0.05}, {lo + 0.4 * w, 0.6}, {lo + 0.6 * w, 0.1}, {lo + w, 0.8}};
+  tf.unitDistance = m.bounds().diagonal() / 8;
+  return tf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  comm::MpiSession session(&argc, &argv);
+  comm::Communicator comm;
+  const bool stress = argc > 1 && std::strcmp(argv[1], "--stress") == 0;
+  const bool root = comm.rank() == 0;
+  try {
+    std::vector<Scene> scenes;
+    // A real dataset and a generated non-convex one (holes, a camera inside).
+    {
+      Scene s;
+      s.name = "post.vtk";
+      if (root) s.mesh = loadTetMesh(std::string(TETVR_SHARED_DATA) + "/vtk_post_small/post.vtk", {});
+      scenes.push_back(std::move(s));
+      Scene w;
+      w.name = "wing";
+      if (root) w.mesh = generateWing(20000);
+      scenes.push_back(std::move(w));
+    }
+    std::vector<Settings> settings;
+    if (!stress) {
+      settings = {{"scanline", 400, 4, 64, 0}, {"pixel", 1, 1, 7, 0},   {"scanline", 25, 64, 1, 0},
+                  {"pixel", 400, 64, 64, 0},   {"scanline", 1, 4, 7, 0}, {"pixel", 25, 1, 1, 0}};
+    } else {
+      settings = {{"scanline", 1, 1, 64, 30}, {"pixel", 1, 4, 7, 30}, {"scanline", 3, 64, 64, 100}};
+    }
+    for (auto& sc : scenes) {
+      // Every rank needs the bounds for the presets: render serially on rank 0
+      // first, then share bounds through the distributed renderer.
+      TetMesh global = sc.mesh;
+      comm::DistributionReport dist;
+      TetMesh local = comm::distributeMesh(&global, comm, &dist);
+      check(dist.bytesReceived <= 80 * local.cells.size() + 80, sc.name + ": at most 80 bytes per cell moved");
+      for (const Settings& st : settings) {
+        RenderOptions o;
+        o.width = stress ? 48 : 64;
+        o.height = stress ? 3 : 56;  // stress: fewer rows than ranks, a hot spot on a few rows
+        o.regions = st.regions;
+        o.interleave = st.interleave;
+        o.bufferDepth = st.depth;
+        o.pollInterval = st.poll;
+        o.debugDelayUs = st.delayUs;
+        o.earlyTermination = 1.0;
+        Renderer dr(local, o, &comm);
+        // The tree is identical on every rank.
+        double h = double(dr.treeHash() % (uint64_t(1) << 52));
+        auto hashes = comm.gather(std::span<const double>(&h, 1), 0);
+        if (root)
+          for (double x : hashes) check(x == h, sc.name + ": k-d tree differs between ranks");
+        Bounds b = dr.bounds();
+        std::vector<std::pair<std::string, Camera>> cams = {{"+x.ortho", presetCamera("+x", b, true)},
+                                                            {"iso.persp", presetCamera("iso", b, false)}};
+        Camera zoom = presetCamera("-z", b, false);
+        zoom.focalPoint = b.lo + 0.3 * (b.hi - b.lo);
+        zoom.zoom(4.0);
+        cams.push_back({"zoom.persp", zoom});
+        Camera inside;
+        inside.position = b.lo + Vec3(0.2, 0.3, 0.55) * 1.0;
+        inside.position = Vec3(b.lo.x + 0.2 * (b.hi.x - b.lo.x), b.lo.y + 0.3 * (b.hi.y - b.lo.y),
+                               b.lo.z + 0.55 * (b.hi.z - b.lo.z));
+        inside.focalPoint = b.center();
+        inside.viewUp = Vec3(0, 0, 1);
+        inside.viewAngle = 60;
+        cams.push_back({"inside.persp", inside});
+        TransferFunction tf;
+        std::string tfj = comm.broadcastString(root ? tfFor(sc.mesh).toJson().dump() : "", 0);
+        tf = parseTransferFunction(tfj, "tf");
+        for (auto& [cname, cam] : cams) {
+          FrameStats fs;
+          Image img = dr.render(cam, tf, &fs);
+          if (!root) continue;
+          // The single-rank image of the same scene.
+          RenderOptions so = o;
+          so.regions = 64;
+          Renderer serial(sc.mesh, so, nullptr);
+          Image ref = serial.render(cam, tf);
+          ImageDiff d = diffImages(img, ref);
+          std::string what = sc.name + " " + cname + " P=" + std::to_string(comm.size()) + " " + st.interleave +
+                             " depth " + std::to_string(st.depth) + " poll " + std::to_string(st.poll) + " regions " +
+                             std::to_string(st.regions) + ": max error " + std::to_string(d.maxAbs);
+          check(d.maxAbs <= 1e-5, what);
+          check(fs.totalSent == fs.totalReceived, what + ": segments lost");
+          double cover = 0;
+          for (size_t i = 3; i < ref.rgba.size(); i += 4) cover += ref.rgba[i] > 0;
+          check(cover > 0, what + ": empty reference image");
+        }
+      }
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "rank " << comm.rank() << ": " << e.what() << "\n";
+    MPI_Abort(MPI_COMM_WORLD, 2);
+  }
+  if (root) std::cout << (checks - failures) << " passed, " << failures << " failed\n";
+  return failures ? 1 : 0;
+}
