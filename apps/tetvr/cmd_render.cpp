@@ -169,9 +169,9 @@ void addRender(CLI::App& app) {
       Image img = renderer.render(cams[f], tf, &st);
       total += st.seconds;
       // Per-rank figures, gathered on rank 0.
-      double mine[13] = {double(st.segments), double(st.segmentsSent), double(st.segmentsReceived),
+      double mine[14] = {double(st.segments), double(st.segmentsSent), double(st.segmentsReceived),
                          double(st.messagesSent), double(st.bytesSent), double(st.peakRuns), st.seconds,
-                         double(st.received), st.exchangeSeconds, st.scanSeconds, double(st.blockedSends), st.sendWaitSeconds, st.pollSeconds};
+                         double(st.received), st.exchangeSeconds, st.scanSeconds, double(st.blockedSends), st.sendWaitSeconds, st.pollSeconds, st.mergeRemoteSeconds};
       auto all = comm.gather(mine, 0);
       if (root) {
         int n = int(cams.size());
@@ -179,13 +179,13 @@ void addRender(CLI::App& app) {
         if (!o->raw.empty()) writeNpy(frameName(o->raw, int(f), n), img);
         nlohmann::json ranks = nlohmann::json::array();
         for (int r = 0; r < comm.size(); ++r) {
-          const double* a = &all[size_t(r) * 13];
+          const double* a = &all[size_t(r) * 14];
           ranks.push_back({{"rank", r}, {"segments_generated", a[0]}, {"segments_sent", a[1]},
                            {"segments_received", a[2]}, {"messages_sent", a[3]}, {"bytes_sent", a[4]},
                            {"peak_unmerged_runs", a[5]}, {"time_s", a[6]}, {"segments_merged_in", a[7]},
                            {"peak_unmerged_share", a[7] > 0 ? a[5] / a[7] : 0.0},
                            {"finish_exchange_s", a[8]}, {"scan_and_exchange_s", a[9]}, {"blocked_sends", a[10]},
-                           {"send_wait_s", a[11]}, {"poll_s", a[12]}});
+                           {"send_wait_s", a[11]}, {"poll_s", a[12]}, {"merge_received_s", a[13]}});
         }
         frames.push_back({{"frame", f}, {"camera", cams[f].toJson()}, {"time_s", st.seconds},
                           {"cells_visited", st.cells}, {"cells_culled", st.culledCells},

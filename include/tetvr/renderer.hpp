@@ -36,7 +36,7 @@ struct FrameStats {
   uint64_t segments = 0, merges = 0, dropped = 0, composited = 0, peakRuns = 0;
   uint64_t segmentsSent = 0, segmentsReceived = 0, messagesSent = 0, bytesSent = 0, received = 0;
   uint64_t blockedSends = 0;
-  double sendWaitSeconds = 0, recvWaitSeconds = 0, syncWaitSeconds = 0, pollSeconds = 0;
+  double mergeRemoteSeconds = 0, sendWaitSeconds = 0, recvWaitSeconds = 0, syncWaitSeconds = 0, pollSeconds = 0;
   double seconds = 0, projectSeconds = 0, scanSeconds = 0, compositeSeconds = 0, exchangeSeconds = 0,
          gatherSeconds = 0;
   // Over all ranks (equal to this rank's values for one rank).

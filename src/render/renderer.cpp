@@ -35,6 +35,7 @@ struct Renderer::Impl {
   // Set for the duration of a frame, for the exchange's delivery callback.
   render::SegmentStore* store = nullptr;
   const render::ImagePartition* part = nullptr;
+  double deliverSeconds = 0;
 };
 
 Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicator* comm) : m_impl(new Impl) {
@@ -60,11 +61,13 @@ Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicato
     eo.buffers = options.buffers;
     eo.debugDelayUs = options.debugDelayUs;
     m.exchange = std::make_unique<comm::SegmentExchange>(*m.comm, eo, [&m](const RaySegment* s, size_t n) {
+      auto t = Clock::now();
       const uint32_t W = uint32_t(m.options.width);
       for (size_t i = 0; i < n; ++i) {
         uint32_t x = s[i].pixel % W, y = s[i].pixel / W;
         m.store->insert(m.part->local(x, y), s[i]);
       }
+      m.deliverSeconds += since(t);
     });
   }
 }
@@ -110,6 +113,7 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   } else {
     comm::SegmentExchange& ex = *m.exchange;
     ex.beginFrame();
+    m.deliverSeconds = 0;
     auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
       int dest = part.owner(x, y);
       if (dest == me) store.insert(part.local(x, y), zin, zout, c[0], c[1], c[2], c[3]);
@@ -140,6 +144,7 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
     st.messagesSent = k.messagesSent;
     st.bytesSent = k.bytesSent;
     st.blockedSends = k.blockedSends;
+    st.mergeRemoteSeconds = m.deliverSeconds;
     st.sendWaitSeconds = k.sendWaitSeconds, st.recvWaitSeconds = k.recvWaitSeconds;
     st.syncWaitSeconds = k.syncWaitSeconds, st.pollSeconds = k.pollSeconds;
   }

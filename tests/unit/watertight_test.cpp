@@ -98,7 +98,9 @@ TEST(Watertight, PixelCentresOnGridPlanesEdgesAndVertices) {
     Result r = renderRuns(m, c, 65, 65);
     EXPECT_EQ(r.multiRun, 0u);
     EXPECT_EQ(r.segments, r.merges + r.covered);
-    if (d.x == 1 && d.y == 0) EXPECT_EQ(r.covered, 32u * 32u);  // [-a, a) in pixel centres
+    if (d.x == 1 && d.y == 0) {
+      EXPECT_EQ(r.covered, 32u * 32u);  // [-a, a) in pixel centres
+    }
   }
 }
 

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# MPI benchmark (issue 3): Oxygen Post at 400x400, six axis views, mean frame
+# time over the views at P = 1 and 2 (speedup), then how frame time changes
+# with buffer depth and poll interval at P = 2 and, oversubscribed, P = 8,
+# with the per-rank bytes and messages sent per frame.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+data=${DATA:-../shared/data/oxygen_post_tet/post_tet.vtk}
+views=+x,-x,+y,-y,+z,-z
+reps=${REPS:-3}
+out=$(mktemp -d)
+echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(nproc) cores, $(mpiexec --version | head -1)"
+echo "mesh: $data, 400x400, views $views, median of $reps runs"
+run() {  # P, label, extra args
+  local P=$1 label=$2; shift 2
+  for r in $(seq "$reps"); do
+    mpiexec --oversubscribe --bind-to none -n "$P" build/tetvr render "$data" --size 400x400 --view $views \
+      --out '' --stats "$out/$label.$r.json" "$@" 2>/dev/null
+  done
+  python3 - "$out" "$label" "$reps" "$P" <<'PY'
+import json, sys, statistics
+d, label, reps, P = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+runs = [json.load(open(f"{d}/{label}.{r}.json")) for r in range(1, reps + 1)]
+means = [statistics.mean(f["time_s"] for f in j["frames"]) for j in runs]
+j = runs[means.index(statistics.median(means))]
+msgs = [statistics.mean(f["ranks"][r]["messages_sent"] for f in j["frames"]) for r in range(P)]
+byts = [statistics.mean(f["ranks"][r]["bytes_sent"] for f in j["frames"]) for r in range(P)]
+share = max(r["peak_unmerged_share"] for f in j["frames"] for r in f["ranks"])
+print(f"{label:34s} P={P}  mean frame {statistics.median(means):.4f} s   "
+      f"per rank per frame: {statistics.mean(msgs):8.0f} messages, {statistics.mean(byts)/1e6:7.2f} MB   "
+      f"peak unmerged {100*share:.1f}% of received")
+open(f"{d}/{label}.mean", "w").write(str(statistics.median(means)))
+PY
+}
+run 1 "P=1" ; run 2 "P=2 (depth 400, poll 4)"
+python3 -c "import sys; a=float(open('$out/P=1.mean').read()); b=float(open('$out/P=2 (depth 400, poll 4).mean').read()); print(f'speedup at 2 ranks: {a/b:.2f}')"
+for P in 2 8; do
+  for depth in 25 200 400 2000; do
+    for poll in 1 4 64; do
+      run $P "depth $depth poll $poll" --buffer-depth $depth --poll-interval $poll
+    done
+  done
+done
+rm -rf "$out"
