@@ -40,24 +40,23 @@ PreIntegrator::PreIntegrator(const TransferFunction& tf) {
   }
 }
 
-int PreIntegrator::intervalOf(double s) const {
-  // The number of control points <= s.
-  const int n = int(m_breaks.size());
-  if (!(s >= m_lo)) return 0;
-  double f = (s - m_lo) * m_invWidth;
-  int k = f < double(m_bins.size() - 1) ? m_bins[size_t(f)] : n - 1;
-  while (k > 0 && m_breaks[size_t(k - 1)] > s) --k;  // guards rounding of the bin start
-  while (k < n && m_breaks[size_t(k)] <= s) ++k;
-  return k;
-}
-
 void PreIntegrator::integrate(double sf, double sb, double L, float out[4]) const {
   double C[3] = {0, 0, 0}, A = 0;
+  int k = intervalOf(sf);
+  const int last = intervalOf(sb);
+  if (L > 0 && k == last) {
+    // The common case: one piece, colour and extinction linear along it.
+    const Interval& iv = m_intervals[size_t(k)];
+    double t0 = iv.t + iv.dt * (sf - iv.s0), t1 = iv.t + iv.dt * (sb - iv.s0);
+    Attenuation at = attenuation(t0 * L, t1 * L);
+    for (int c = 0; c < 3; ++c)
+      out[c] = float((iv.c[c] + iv.dc[c] * (sf - iv.s0)) * at.P + (iv.c[c] + iv.dc[c] * (sb - iv.s0)) * at.Q);
+    out[3] = float(at.A);
+    return;
+  }
   if (L > 0) {
     const double ds = sb - sf;
-    int k = intervalOf(sf);
     double s0 = sf;
-    const int last = intervalOf(sb);
     while (true) {
       // The piece runs from s0 to the next control point towards sb, or to sb.
       double s1 = sb;
