@@ -3,6 +3,7 @@
 // rank 0 writes the images and the stats.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -70,7 +71,7 @@ void addRender(CLI::App& app) {
     std::string interleave = "scanline";
     double zoom = 1.0, early = 0.999999, debugDelay = 0;
     bool parallel = false, mergePoints = false, tfRescale = false;
-    int regions = 64, depth = 400, buffers = 2, poll = 4, orbit = 0;
+    int regions = 64, depth = -1, buffers = 2, poll = 16, orbit = 0;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("mesh", o->mesh, "Mesh file (.vtk, .vtu, .off)")->required();
@@ -89,7 +90,7 @@ void addRender(CLI::App& app) {
   cmd->add_option("--stats", o->stats, "Stats JSON output");
   cmd->add_option("--regions", o->regions, "k-d tree regions")->capture_default_str();
   cmd->add_option("--interleave", o->interleave, "Image partition over ranks: scanline or pixel")->capture_default_str();
-  cmd->add_option("--buffer-depth", o->depth, "Segments per message buffer")->capture_default_str();
+  cmd->add_option("--buffer-depth", o->depth, "Segments per message buffer (default: 4000 / P, within [64, 4000])");
   cmd->add_option("--buffers", o->buffers, "Message buffers per destination")->capture_default_str();
   cmd->add_option("--poll-interval", o->poll, "Cells scan-converted between polls for arrived buffers")->capture_default_str();
   cmd->add_option("--early-termination", o->early,
@@ -103,7 +104,7 @@ void addRender(CLI::App& app) {
     render::parseInterleave(o->interleave);
     if (!(o->early > 0 && o->early <= 1)) throw InputError("--early-termination must lie in (0, 1]");
     if (o->regions < 1) throw InputError("--regions must be at least 1");
-    if (o->depth < 1) throw InputError("--buffer-depth must be at least 1");
+    if (o->depth != -1 && o->depth < 1) throw InputError("--buffer-depth must be at least 1");
     if (o->buffers < 1) throw InputError("--buffers must be at least 1");
     if (o->poll < 1) throw InputError("--poll-interval must be at least 1");
     if (o->orbit < 0) throw InputError("--orbit must not be negative");
@@ -127,7 +128,7 @@ void addRender(CLI::App& app) {
     TetMesh local = comm::distributeMesh(&global, comm, &dist);
     RenderOptions ropt;
     ropt.width = W, ropt.height = H, ropt.regions = o->regions, ropt.earlyTermination = o->early;
-    ropt.interleave = o->interleave, ropt.bufferDepth = o->depth, ropt.buffers = o->buffers;
+    ropt.interleave = o->interleave, ropt.bufferDepth = o->depth > 0 ? o->depth : 0, ropt.buffers = o->buffers;
     ropt.pollInterval = o->poll, ropt.debugDelayUs = o->debugDelay;
     double tSetup = comm.wtime();
     Renderer renderer(std::move(local), ropt, &comm);
@@ -212,7 +213,7 @@ void addRender(CLI::App& app) {
       j["inverted_cells"] = rep.inverted;
       j["merged_points"] = rep.mergedPoints;
       j["settings"] = {{"image", {W, H}}, {"regions", o->regions}, {"interleave", o->interleave},
-                       {"buffer_depth", o->depth}, {"buffers", o->buffers}, {"poll_interval", o->poll},
+                       {"buffer_depth", o->depth > 0 ? o->depth : std::clamp(4000 / comm.size(), 64, 4000)}, {"buffers", o->buffers}, {"poll_interval", o->poll},
                        {"early_termination", o->early}};
       j["machine"] = {{"ranks", comm.size()}, {"host", host}, {"mpi", comm::mpiLibraryVersion()}};
       j["distribution"] = {{"bytes_sent_by_rank0", dist.bytesSentTotal}, {"seconds", dist.seconds},

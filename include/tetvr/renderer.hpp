@@ -24,9 +24,9 @@ struct RenderOptions {
   int regions = 64;                   // k-d tree regions
   double earlyTermination = 0.999999; // a run this opaque hides what is behind it (1: off)
   std::string interleave = "scanline";  // or "pixel"
-  int bufferDepth = 400;              // segments per message buffer
+  int bufferDepth = 0;                // segments per message buffer; 0: auto, 4000 / P in [64, 4000]
   int buffers = 2;                    // buffers per destination
-  int pollInterval = 4;               // cells between polls for arrived buffers
+  int pollInterval = 16;              // cells between polls for arrived buffers
   double debugDelayUs = 0;            // tests only: random delays in sends and receives
 };
 

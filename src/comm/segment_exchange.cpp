@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <random>
 #include <sched.h>
+#include <sys/prctl.h>
 
 #include "comm/communicator.hpp"
 #include "comm/mpi_check.hpp"
@@ -15,16 +16,18 @@ namespace {
 
 constexpr int kSegmentTag = 31;  // segment buffers of the current frame
 
-// Waiting without spinning: a few yields, then sleeps that grow to 200 us.
+// Waiting without burning a core: yields first (they cost nothing when no
+// other process wants the core, and hand it over when ranks are
+// oversubscribed), then sleeps that grow to 100 us.
 class Backoff {
  public:
   void reset() { m_idle = 0; }
   void idle() {
-    if (++m_idle < 8) {
+    if (++m_idle < 32) {
       sched_yield();
       return;
     }
-    long us = std::min(200L, 5L << std::min(5, (m_idle - 8) / 4));
+    long us = std::min(100L, 2L << std::min(6, (m_idle - 32) / 8));
     timespec ts{0, us * 1000};
     nanosleep(&ts, nullptr);
   }
@@ -70,6 +73,7 @@ SegmentExchange::SegmentExchange(Communicator& comm, const ExchangeOptions& o, D
   m.deliver = std::move(deliver);
   m.delayUs = o.debugDelayUs;
   m.rng.seed(o.seed + unsigned(m.rank) * 7919u);
+  prctl(PR_SET_TIMERSLACK, 1000UL, 0, 0, 0);  // short sleeps mean short (default slack is 50 us)
   m_out.resize(size_t(m.size));
   m_storage.resize(size_t(m.size) * size_t(m_nbuf) * size_t(m_depth));
   m.sendReq.assign(size_t(m.size) * size_t(m_nbuf), MPI_REQUEST_NULL);

@@ -47,7 +47,7 @@ Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicato
   if (options.width < 1 || options.height < 1 || options.width > 32768 || options.height > 32768)
     throw InputError("image size must be between 1x1 and 32768x32768");
   if (options.regions < 1) throw InputError("--regions must be at least 1");
-  if (options.bufferDepth < 1) throw InputError("--buffer-depth must be at least 1");
+  if (options.bufferDepth < 0) throw InputError("--buffer-depth must be at least 1");
   if (options.buffers < 1) throw InputError("--buffers must be at least 1");
   if (options.pollInterval < 1) throw InputError("--poll-interval must be at least 1");
   if (!(options.earlyTermination > 0 && options.earlyTermination <= 1))
@@ -57,7 +57,8 @@ Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicato
   for (auto& r : m.tree.regions) m.bounds.extend(r.cellBounds);
   if (m.comm) {
     comm::ExchangeOptions eo;
-    eo.depth = options.bufferDepth;
+    // Fewer, larger messages for few ranks; smaller ones for many (section 6).
+    eo.depth = options.bufferDepth > 0 ? options.bufferDepth : std::clamp(4000 / comm->size(), 64, 4000);
     eo.buffers = options.buffers;
     eo.debugDelayUs = options.debugDelayUs;
     m.exchange = std::make_unique<comm::SegmentExchange>(*m.comm, eo, [&m](const RaySegment* s, size_t n) {
