@@ -3,6 +3,8 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+
+#include "mesh/byte_reader.hpp"
 #include <sstream>
 
 #include "tetvr/transfer.hpp"
@@ -145,11 +147,7 @@ TransferFunction parseTransferFunction(const std::string& text, const std::strin
 }
 
 TransferFunction loadTransferFunction(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open transfer function file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parseTransferFunction(ss.str(), path);
+  return parseTransferFunction(mesh::readFileBytes(path), path);
 }
 
 TransferFunction defaultTransferFunction(double lo, double hi, double diagonal) {

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
+
+#include "mesh/byte_reader.hpp"
 #include <sstream>
 
 #include "tetvr/types.hpp"
@@ -72,13 +74,7 @@ Camera parseCamera(const std::string& text, const std::string& source) {
   return c;
 }
 
-Camera loadCamera(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open camera file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parseCamera(ss.str(), path);
-}
+Camera loadCamera(const std::string& path) { return parseCamera(mesh::readFileBytes(path), path); }
 
 bool isViewPreset(const std::string& n) {
   return n == "+x" || n == "-x" || n == "+y" || n == "-y" || n == "+z" || n == "-z" || n == "iso";
