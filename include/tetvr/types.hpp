@@ -22,11 +22,14 @@ static_assert(sizeof(Cell) == 16, "Cell goes on the wire: 16 bytes");
 // A ray segment: the part of one pixel's ray inside one cell (or a merged run of
 // cells), with its premultiplied colour and opacity already integrated.
 struct RaySegment {
-  uint32_t pixel;     // global pixel index y * width + x
+  uint32_t pixel;     // the pixel, packed as (y << 16) | x (images are at most 32768 wide)
   float zin, zout;    // entry and exit depth along the view axis
   float r, g, b, a;   // premultiplied emission and opacity of the segment
 };
 static_assert(sizeof(RaySegment) == 28, "RaySegment goes on the wire: 28 bytes");
+inline uint32_t packPixel(uint32_t x, uint32_t y) { return (y << 16) | x; }
+inline uint32_t pixelX(uint32_t p) { return p & 0xffffu; }
+inline uint32_t pixelY(uint32_t p) { return p >> 16; }
 
 // An error in user input (a file, a setting): carries a message that names the
 // file or option and what is wrong. The CLI prints it and exits non-zero.

@@ -230,7 +230,7 @@ void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, 
     else hv = 1.0 / d, hsv = sv / d;
   };
   auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* rgba) {
-    out.push_back({y * uint32_t(vt.width()) + x, zin, zout, rgba[0], rgba[1], rgba[2], rgba[3]});
+    out.push_back({packPixel(x, y), zin, zout, rgba[0], rgba[1], rgba[2], rgba[3]});
   };
   for (int64_t y = y0; y <= y1; ++y)
     for (int64_t x = x0; x <= x1; ++x) {

@@ -63,11 +63,7 @@ Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicato
     eo.debugDelayUs = options.debugDelayUs;
     m.exchange = std::make_unique<comm::SegmentExchange>(*m.comm, eo, [&m](const RaySegment* s, size_t n) {
       auto t = Clock::now();
-      const uint32_t W = uint32_t(m.options.width);
-      for (size_t i = 0; i < n; ++i) {
-        uint32_t x = s[i].pixel % W, y = s[i].pixel / W;
-        m.store->insert(m.part->local(x, y), s[i]);
-      }
+      for (size_t i = 0; i < n; ++i) m.store->insert(m.part->local(pixelX(s[i].pixel), pixelY(s[i].pixel)), s[i]);
       m.deliverSeconds += since(t);
     });
   }
@@ -118,7 +114,7 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
     auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
       int dest = part.owner(x, y);
       if (dest == me) store.insert(part.local(x, y), zin, zout, c[0], c[1], c[2], c[3]);
-      else ex.push(dest, RaySegment{y * uint32_t(W) + x, zin, zout, c[0], c[1], c[2], c[3]});
+      else ex.push(dest, RaySegment{packPixel(x, y), zin, zout, c[0], c[1], c[2], c[3]});
     };
     const uint32_t pollEvery = uint32_t(m.options.pollInterval);
     uint32_t sincePoll = 0;

@@ -185,10 +185,9 @@ void scanConvertCell(const FrameContext& f, const Cell& cell, Sink& sink, ScanCo
     ++k.clipped;
     scratch.clear();
     scanConvertClipped(f, id, sigma, scratch);
-    const uint32_t W = uint32_t(f.view->width());
     for (auto& s : scratch) {
       float rgba[4] = {s.r, s.g, s.b, s.a};
-      sink(s.pixel % W, s.pixel / W, s.zin, s.zout, rgba);
+      sink(pixelX(s.pixel), pixelY(s.pixel), s.zin, s.zout, rgba);
     }
     k.segments += scratch.size();
     return;

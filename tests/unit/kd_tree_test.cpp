@@ -63,7 +63,9 @@ TEST(KdTree, ViewOrderIsAVisibilityOrder) {
           bool overlapOthers = true;
           for (int o = 0; o < 3; ++o)
             if (o != ax) overlapOthers &= A.lo[o] < B.hi[o] && B.lo[o] < A.hi[o];
-          if (overlapOthers && A.hi[ax] == B.lo[ax] && eye[ax] <= A.hi[ax]) EXPECT_LT(pos[a], pos[b]);
+          if (overlapOthers && A.hi[ax] == B.lo[ax] && eye[ax] <= A.hi[ax]) {
+            EXPECT_LT(pos[a], pos[b]);
+          }
         }
       }
   }
