@@ -13,6 +13,7 @@
 #include "comm/communicator.hpp"
 #include "commands.hpp"
 #include "render/image_partition.hpp"
+#include "stats/frame_report.hpp"
 #include "tetvr/renderer.hpp"
 
 namespace tetvr::cli {
@@ -43,6 +44,14 @@ std::string frameName(const std::string& path, int frame, int frames) {
   return path.substr(0, dot) + num + path.substr(dot);
 }
 
+std::string cpuModel() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  return "unknown";
+}
+
 std::vector<std::string> splitList(const std::string& s) {
   std::vector<std::string> out;
   std::stringstream ss(s);
@@ -70,7 +79,7 @@ void addRender(CLI::App& app) {
     std::string mesh, field, tf, camera, view = "iso", size = "512x512", out = "tetvr.png", raw, stats;
     std::string interleave = "scanline";
     double zoom = 1.0, early = 0.999999, debugDelay = 0;
-    bool parallel = false, mergePoints = false, tfRescale = false;
+    bool parallel = false, mergePoints = false, tfRescale = false, table = true;
     int regions = 64, depth = -1, buffers = 2, poll = 16, orbit = 0;
   };
   auto o = std::make_shared<Opts>();
@@ -96,6 +105,7 @@ void addRender(CLI::App& app) {
   cmd->add_option("--early-termination", o->early,
                   "Opacity at which a run hides what lies behind it (1 disables; max error 1 - value)")
       ->capture_default_str();
+  cmd->add_flag("!--no-table", o->table, "Do not print the per-component time table at the end");
   cmd->add_option("--debug-delay-us", o->debugDelay, "Testing: random delays up to this many us in sends and receives");
   cmd->callback([o] {
     // Settings are checked on every rank alike, before any communication.
@@ -163,48 +173,49 @@ void addRender(CLI::App& app) {
     }
 
     nlohmann::json frames = nlohmann::json::array();
+    std::vector<std::vector<FrameStats>> allStats;
     double total = 0;
     const bool tty = root && isatty(2);
     for (size_t f = 0; f < cams.size(); ++f) {
       FrameStats st;
       Image img = renderer.render(cams[f], tf, &st);
-      total += st.seconds;
-      // Per-rank figures, gathered on rank 0.
-      double mine[14] = {double(st.segments), double(st.segmentsSent), double(st.segmentsReceived),
-                         double(st.messagesSent), double(st.bytesSent), double(st.peakRuns), st.seconds,
-                         double(st.received), st.exchangeSeconds, st.scanSeconds, double(st.blockedSends), st.sendWaitSeconds, st.pollSeconds, st.mergeRemoteSeconds};
-      auto all = comm.gather(mine, 0);
+      // Every rank's components and counters, gathered on rank 0.
+      double packed[stats::kPackedFrameStats] = {};
+      stats::packFrameStats(st, packed);
+      auto all = comm.gather(packed, 0);
       if (root) {
         int n = int(cams.size());
         if (!o->out.empty()) writePng(frameName(o->out, int(f), n), img, tf.background);
         if (!o->raw.empty()) writeNpy(frameName(o->raw, int(f), n), img);
-        nlohmann::json ranks = nlohmann::json::array();
+        std::vector<FrameStats> ranks;
+        nlohmann::json rj = nlohmann::json::array();
+        double wall = 0;
         for (int r = 0; r < comm.size(); ++r) {
-          const double* a = &all[size_t(r) * 14];
-          ranks.push_back({{"rank", r}, {"segments_generated", a[0]}, {"segments_sent", a[1]},
-                           {"segments_received", a[2]}, {"messages_sent", a[3]}, {"bytes_sent", a[4]},
-                           {"peak_unmerged_runs", a[5]}, {"time_s", a[6]}, {"segments_merged_in", a[7]},
-                           {"peak_unmerged_share", a[7] > 0 ? a[5] / a[7] : 0.0},
-                           {"finish_exchange_s", a[8]}, {"scan_and_exchange_s", a[9]}, {"blocked_sends", a[10]},
-                           {"send_wait_s", a[11]}, {"poll_s", a[12]}, {"merge_received_s", a[13]}});
+          ranks.push_back(stats::unpackFrameStats(&all[size_t(r) * stats::kPackedFrameStats]));
+          rj.push_back(stats::frameStatsJson(ranks.back(), r));
+          wall = std::max(wall, ranks.back().seconds);
         }
-        frames.push_back({{"frame", f}, {"camera", cams[f].toJson()}, {"time_s", st.seconds},
-                          {"cells_visited", st.cells}, {"cells_culled", st.culledCells},
-                          {"cells_clipped", st.clippedCells}, {"regions_culled", st.culledRegions},
+        total += wall;
+        allStats.push_back(ranks);
+        frames.push_back({{"frame", f}, {"camera", cams[f].toJson()}, {"time_s", wall},
                           {"segments", st.totalSegments}, {"segments_sent", st.totalSent},
-                          {"segments_received", st.totalReceived}, {"merges_rank0", st.merges},
-                          {"dropped_rank0", st.dropped}, {"composited_rank0", st.composited},
-                          {"peak_unmerged_runs_max", st.maxPeakRuns}, {"ranks", ranks}});
+                          {"segments_received", st.totalReceived}, {"peak_unmerged_runs_max", st.maxPeakRuns},
+                          {"ranks", rj}});
         if (tty)
-          std::cerr << "\rtetvr: frame " << f + 1 << "/" << cams.size() << ", " << (f + 1) / total << " frames/s, "
-                    << (cams.size() - f - 1) * total / double(f + 1) << " s left   " << std::flush;
+          std::cerr << "\rtetvr: frame " << f + 1 << "/" << cams.size() << ", " << double(f + 1) / total
+                    << " frames/s, " << double(cams.size() - f - 1) * total / double(f + 1) << " s left   " << std::flush;
       }
     }
     if (tty) std::cerr << "\n";
+    char host[256] = "";
+    gethostname(host, sizeof host - 1);
+    double hh = double(std::hash<std::string>{}(host) % (uint64_t(1) << 52));
+    auto hostHashes = comm.gather(std::span<const double>(&hh, 1), 0);
+    std::sort(hostHashes.begin(), hostHashes.end());
+    size_t hosts = size_t(std::unique(hostHashes.begin(), hostHashes.end()) - hostHashes.begin());
     if (root && !o->stats.empty()) {
-      char host[256] = "";
-      gethostname(host, sizeof host - 1);
       nlohmann::json j;
+      j["schema"] = "tetvr-stats/1";
       j["mesh"] = o->mesh;
       j["field"] = rep.field;
       j["cells"] = cells;
@@ -215,7 +226,8 @@ void addRender(CLI::App& app) {
       j["settings"] = {{"image", {W, H}}, {"regions", o->regions}, {"interleave", o->interleave},
                        {"buffer_depth", o->depth > 0 ? o->depth : std::clamp(4000 / comm.size(), 64, 4000)}, {"buffers", o->buffers}, {"poll_interval", o->poll},
                        {"early_termination", o->early}};
-      j["machine"] = {{"ranks", comm.size()}, {"host", host}, {"mpi", comm::mpiLibraryVersion()}};
+      j["machine"] = {{"ranks", comm.size()}, {"hosts", hosts}, {"host", host}, {"mpi", comm::mpiLibraryVersion()},
+                      {"cpu", cpuModel()}};
       j["distribution"] = {{"bytes_sent_by_rank0", dist.bytesSentTotal}, {"seconds", dist.seconds},
                            {"bytes_per_cell", cells ? double(dist.bytesSentTotal + dist.bytesReceived) / double(cells) : 0}};
       j["setup_s"] = tSetup;
@@ -227,9 +239,11 @@ void addRender(CLI::App& app) {
       if (!out) throw InputError(o->stats + ": cannot write stats");
       out << j.dump(2) << "\n";
     }
-    if (root)
+    if (root) {
+      if (o->table) std::cerr << stats::breakdownTable(allStats);
       std::cerr << "tetvr: " << cells << " cells on " << comm.size() << " rank(s), " << cams.size() << " frame(s), "
                 << total / double(cams.size()) << " s per frame\n";
+    }
   });
 }
 

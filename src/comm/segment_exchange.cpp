@@ -49,6 +49,7 @@ struct SegmentExchange::Impl {
   double delayUs = 0;
   std::mt19937 rng;
   Backoff backoff;
+  stats::Timeline* tl = nullptr;
 
   void delay() {
     if (delayUs <= 0) return;
@@ -93,8 +94,9 @@ SegmentExchange::~SegmentExchange() {
     }
 }
 
-void SegmentExchange::beginFrame() {
+void SegmentExchange::beginFrame(stats::Timeline* timeline) {
   Impl& m = *m_impl;
+  m.tl = timeline;
   m_counters = {};
   for (auto& o : m_out) o = {};
   for (size_t i = 0; i < m.recvReq.size(); ++i) m.post(i, size_t(m_depth) * sizeof(RaySegment));
@@ -103,12 +105,12 @@ void SegmentExchange::beginFrame() {
 size_t SegmentExchange::poll() {
   Impl& m = *m_impl;
   size_t total = 0;
+  using stats::Component;
+  stats::Scoped scope(m.tl, Component::Poll);
   while (true) {
-    double t0 = MPI_Wtime();
     int count = 0;
     checkMpi(MPI_Testsome(int(m.recvReq.size()), m.recvReq.data(), &count, m.indices.data(), m.statuses.data()),
              "MPI_Testsome");
-    m_counters.pollSeconds += MPI_Wtime() - t0;
     if (count <= 0) break;  // MPI_UNDEFINED when nothing is posted
     for (int k = 0; k < count; ++k) {
       size_t i = size_t(m.indices[size_t(k)]);
@@ -116,12 +118,13 @@ size_t SegmentExchange::poll() {
       MPI_Get_count(&m.statuses[size_t(k)], MPI_BYTE, &bytes);
       size_t n = size_t(bytes) / sizeof(RaySegment);
       m.delay();
+      if (m.tl) m.tl->to(Component::Merge);
       m.deliver(m.recvBuf[i].data(), n);
+      if (m.tl) m.tl->to(Component::Recv);
       m_counters.segmentsReceived += n;
       ++m_counters.messagesReceived;
-      double t1 = MPI_Wtime();
       m.post(i, size_t(m_depth) * sizeof(RaySegment));
-      m_counters.recvSeconds += MPI_Wtime() - t1;
+      if (m.tl) m.tl->to(Component::Poll);
     }
     total += size_t(count);
   }
@@ -133,11 +136,11 @@ void SegmentExchange::sendCurrent(int dest) {
   Out& o = m_out[size_t(dest)];
   size_t idx = size_t(dest) * size_t(m_nbuf) + size_t(o.slot);
   m.delay();
-  double t0 = MPI_Wtime();
+  using stats::Component;
+  stats::Scoped scope(m.tl, Component::Send);
   checkMpi(MPI_Issend(&m_storage[idx * size_t(m_depth)], int(o.n * sizeof(RaySegment)), MPI_BYTE, dest, kSegmentTag,
                       MPI_COMM_WORLD, &m.sendReq[idx]),
            "MPI_Issend");
-  m_counters.sendSeconds += MPI_Wtime() - t0;
   ++m_counters.messagesSent;
   m_counters.segmentsSent += o.n;
   m_counters.bytesSent += uint64_t(o.n) * sizeof(RaySegment);
@@ -150,25 +153,23 @@ void SegmentExchange::sendCurrent(int dest) {
   if (done) return;
   // Every buffer to `dest` is in flight: merge incoming work until one is free.
   ++m_counters.blockedSends;
-  double w0 = MPI_Wtime();
   m.backoff.reset();
   while (true) {
     if (poll() > 0) m.backoff.reset();
     checkMpi(MPI_Test(&m.sendReq[next], &done, MPI_STATUS_IGNORE), "MPI_Test");
     if (done) break;
+    stats::Scoped wait(m.tl, Component::SendWait);
     m.backoff.idle();
   }
-  m_counters.sendWaitSeconds += MPI_Wtime() - w0;
 }
 
 void SegmentExchange::finish() {
   Impl& m = *m_impl;
   for (int d = 0; d < m.size; ++d)
     if (m_out[size_t(d)].n > 0) sendCurrent(d);
-  double t0 = MPI_Wtime();
+  using stats::Component;
   MPI_Request barrier = MPI_REQUEST_NULL;
   bool inBarrier = false;
-  double tb = 0;
   m.backoff.reset();
   while (true) {
     bool progressed = poll() > 0;
@@ -177,19 +178,26 @@ void SegmentExchange::finish() {
       checkMpi(MPI_Testall(int(m.sendReq.size()), m.sendReq.data(), &done, MPI_STATUSES_IGNORE), "MPI_Testall");
       if (done) {
         // Every message this rank sent has been matched: join the consensus.
+        stats::Scoped sync(m.tl, Component::SyncWait);
         checkMpi(MPI_Ibarrier(MPI_COMM_WORLD, &barrier), "MPI_Ibarrier");
         inBarrier = true;
-        tb = MPI_Wtime();
-        m_counters.recvWaitSeconds += tb - t0;
         progressed = true;
       }
     } else {
+      stats::Scoped sync(m.tl, Component::SyncWait);
       checkMpi(MPI_Test(&barrier, &done, MPI_STATUS_IGNORE), "MPI_Test");
       if (done) break;
     }
-    if (progressed) m.backoff.reset();
-    else m.backoff.idle();
+    if (progressed) {
+      m.backoff.reset();
+    } else {
+      // Idle: waiting for segments (recv_wait) until this rank joins the
+      // consensus, then for the others (sync_wait).
+      stats::Scoped wait(m.tl, inBarrier ? Component::SyncWait : Component::RecvWait);
+      m.backoff.idle();
+    }
   }
+  stats::Scoped sync(m.tl, Component::SyncWait);
   // All messages of the frame are matched: cancel the idle receives and
   // deliver any that matched but had not been tested yet.
   for (size_t i = 0; i < m.recvReq.size(); ++i) {
@@ -203,12 +211,12 @@ void SegmentExchange::finish() {
       int bytes = 0;
       MPI_Get_count(&st, MPI_BYTE, &bytes);
       size_t n = size_t(bytes) / sizeof(RaySegment);
+      stats::Scoped merge(m.tl, Component::Merge);
       m.deliver(m.recvBuf[i].data(), n);
       m_counters.segmentsReceived += n;
       ++m_counters.messagesReceived;
     }
   }
-  m_counters.syncWaitSeconds += MPI_Wtime() - tb;
 }
 
 }  // namespace tetvr::comm

@@ -22,6 +22,7 @@
 #include <memory>
 #include <vector>
 
+#include "stats/timeline.hpp"
 #include "tetvr/types.hpp"
 
 namespace tetvr::comm {
@@ -39,8 +40,6 @@ struct ExchangeCounters {
   uint64_t segmentsSent = 0, segmentsReceived = 0;
   uint64_t messagesSent = 0, messagesReceived = 0, bytesSent = 0;
   uint64_t blockedSends = 0;  // times every buffer to a destination was in flight
-  double sendWaitSeconds = 0, recvWaitSeconds = 0, syncWaitSeconds = 0;
-  double pollSeconds = 0, sendSeconds = 0, recvSeconds = 0;
 };
 
 class SegmentExchange {
@@ -51,8 +50,10 @@ class SegmentExchange {
   SegmentExchange(const SegmentExchange&) = delete;
   SegmentExchange& operator=(const SegmentExchange&) = delete;
 
-  // Starts a frame: posts the receives, resets the counters.
-  void beginFrame();
+  // Starts a frame: posts the receives, resets the counters. Time spent in the
+  // exchange is charged to `timeline` (poll, send, recv, the waits; delivered
+  // segments are merged under t_merge).
+  void beginFrame(stats::Timeline* timeline);
   // Appends a segment for rank `dest` (never this rank).
   void push(int dest, const RaySegment& s) {
     Out& o = m_out[size_t(dest)];

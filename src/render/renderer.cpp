@@ -14,11 +14,10 @@
 #include "render/image_partition.hpp"
 #include "render/scan_converter.hpp"
 #include "render/segment_store.hpp"
+#include "stats/timeline.hpp"
 
 namespace tetvr {
 
-using Clock = std::chrono::steady_clock;
-static double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 struct Renderer::Impl {
   TetMesh mesh;
@@ -35,7 +34,7 @@ struct Renderer::Impl {
   // Set for the duration of a frame, for the exchange's delivery callback.
   render::SegmentStore* store = nullptr;
   const render::ImagePartition* part = nullptr;
-  double deliverSeconds = 0;
+  std::vector<RaySegment> batch;
 };
 
 Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicator* comm) : m_impl(new Impl) {
@@ -62,9 +61,7 @@ Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicato
     eo.buffers = options.buffers;
     eo.debugDelayUs = options.debugDelayUs;
     m.exchange = std::make_unique<comm::SegmentExchange>(*m.comm, eo, [&m](const RaySegment* s, size_t n) {
-      auto t = Clock::now();
       for (size_t i = 0; i < n; ++i) m.store->insert(m.part->local(pixelX(s[i].pixel), pixelY(s[i].pixel)), s[i]);
-      m.deliverSeconds += since(t);
     });
   }
 }
@@ -76,9 +73,11 @@ uint64_t Renderer::treeHash() const { return m_impl->tree.hash(); }
 int Renderer::regionCount() const { return int(m_impl->tree.regions.size()); }
 
 Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameStats* stats) {
+  using stats::Component;
   Impl& m = *m_impl;
-  auto t0 = Clock::now();
   FrameStats st;
+  stats::Timeline tl;
+  tl.start(Component::Init);
   const int W = m.options.width, H = m.options.height;
   const int P = m.coll->size(), me = m.coll->rank();
   view::ViewTransform vt(camera, W, H, m.bounds);
@@ -88,69 +87,67 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   render::SegmentStore store(part.ownedCount(), float(m.options.earlyTermination));
   m.store = &store;
   m.part = &part;
-  st.projectSeconds = since(t0);
+  comm::SegmentExchange* ex = m.exchange.get();
+  if (ex) ex->beginFrame(&tl);
 
-  auto t1 = Clock::now();
+  // Cells are scan-converted in blocks of --poll-interval into a batch; the
+  // batch is then merged (own pixels) and copied into the send buffers (the
+  // others' pixels); then the rank polls for arrived buffers.
   render::FrameContext fc{&vt, m.mesh.nodes.data(), m.proj.data(), m.behind.data(), &pre};
   render::ScanCounters sc;
   std::vector<RaySegment> scratch;
+  std::vector<RaySegment>& batch = m.batch;
+  batch.clear();
+  auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
+    batch.push_back({packPixel(x, y), zin, zout, c[0], c[1], c[2], c[3]});
+  };
+  auto flushBatch = [&] {
+    tl.to(Component::Merge);
+    if (!ex) {
+      for (const RaySegment& s : batch) store.insert(pixelY(s.pixel) * uint32_t(W) + pixelX(s.pixel), s);
+    } else {
+      for (const RaySegment& s : batch)
+        if (part.owner(pixelX(s.pixel), pixelY(s.pixel)) == me) store.insert(part.local(pixelX(s.pixel), pixelY(s.pixel)), s);
+      tl.to(Component::Copy);
+      for (const RaySegment& s : batch) {
+        int dest = part.owner(pixelX(s.pixel), pixelY(s.pixel));
+        if (dest != me) ex->push(dest, s);
+      }
+      ex->poll();
+    }
+    batch.clear();
+  };
+  tl.to(Component::Misc);
   const auto order = m.tree.viewOrder(vt.eye(), vt.forward(), vt.parallel());
-  if (!m.exchange) {
-    auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
-      store.insert(y * uint32_t(W) + x, zin, zout, c[0], c[1], c[2], c[3]);
-    };
-    for (int r : order) {
-      const auto& reg = m.tree.regions[size_t(r)];
-      if (!vt.mayBeVisible(reg.cellBounds)) {
-        ++st.culledRegions;
-        continue;
-      }
-      for (uint32_t c = reg.begin; c < reg.end; ++c) render::scanConvertCell(fc, m.mesh.cells[c], sink, sc, scratch);
+  const uint32_t block = uint32_t(m.options.pollInterval);
+  for (int r : order) {
+    const auto& reg = m.tree.regions[size_t(r)];
+    if (!vt.mayBeVisible(reg.cellBounds)) {
+      ++st.culledRegions;
+      continue;
     }
-  } else {
-    comm::SegmentExchange& ex = *m.exchange;
-    ex.beginFrame();
-    m.deliverSeconds = 0;
-    auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
-      int dest = part.owner(x, y);
-      if (dest == me) store.insert(part.local(x, y), zin, zout, c[0], c[1], c[2], c[3]);
-      else ex.push(dest, RaySegment{packPixel(x, y), zin, zout, c[0], c[1], c[2], c[3]});
-    };
-    const uint32_t pollEvery = uint32_t(m.options.pollInterval);
-    uint32_t sincePoll = 0;
-    for (int r : order) {
-      const auto& reg = m.tree.regions[size_t(r)];
-      if (!vt.mayBeVisible(reg.cellBounds)) {
-        ++st.culledRegions;
-        continue;
-      }
-      for (uint32_t c = reg.begin; c < reg.end; ++c) {
-        render::scanConvertCell(fc, m.mesh.cells[c], sink, sc, scratch);
-        if (++sincePoll == pollEvery) {
-          sincePoll = 0;
-          ex.poll();
-        }
-      }
+    for (uint32_t c = reg.begin; c < reg.end; c += block) {
+      tl.to(Component::Scvt);
+      const uint32_t e = std::min(reg.end, c + block);
+      for (uint32_t k = c; k < e; ++k) render::scanConvertCell(fc, m.mesh.cells[k], sink, sc, scratch);
+      flushBatch();
+      tl.to(Component::Misc);
     }
-    auto te = Clock::now();
-    ex.finish();
-    st.exchangeSeconds = since(te);
-    const auto& k = ex.counters();
+  }
+  if (ex) {
+    tl.to(Component::Copy);
+    ex->finish();  // flush, then merge until the exchange is complete
+    const auto& k = ex->counters();
     st.segmentsSent = k.segmentsSent;
     st.segmentsReceived = k.segmentsReceived;
     st.messagesSent = k.messagesSent;
     st.bytesSent = k.bytesSent;
     st.blockedSends = k.blockedSends;
-    st.mergeRemoteSeconds = m.deliverSeconds;
-    st.sendWaitSeconds = k.sendWaitSeconds, st.recvWaitSeconds = k.recvWaitSeconds;
-    st.syncWaitSeconds = k.syncWaitSeconds, st.pollSeconds = k.pollSeconds;
   }
-  st.scanSeconds = since(t1);
 
-  auto t2 = Clock::now();
+  tl.to(Component::Merge);  // the final front-to-back composite of the runs
   std::vector<float> local(part.ownedCount() * 4);
   for (uint32_t p = 0; p < uint32_t(part.ownedCount()); ++p) store.composite(p, &local[size_t(p) * 4]);
-  st.compositeSeconds = since(t2);
   st.cells = sc.cells;
   st.culledCells = sc.culled;
   st.clippedCells = sc.clipped;
@@ -164,7 +161,7 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   m.part = nullptr;
 
   Image img;
-  auto t3 = Clock::now();
+  tl.to(Component::SyncWait);  // gathering the image and the end-of-frame checks
   if (!m.comm) {
     img = Image(W, H);
     img.rgba = std::move(local);
@@ -182,7 +179,7 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
         off += px.size() * 4;
       }
     }
-    // Nothing is lost: every segment sent was received and merged.
+    // Nothing is lost: every segment sent was received, every one generated merged.
     uint64_t sums[4] = {st.segments, st.segmentsSent, st.segmentsReceived, st.received};
     m.comm->allreduceSumU64(sums);
     uint64_t peak = st.peakRuns;
@@ -194,8 +191,9 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
                                std::to_string(sums[2]) + " received; " + std::to_string(sums[0]) + " generated, " +
                                std::to_string(sums[3]) + " merged");
   }
-  st.gatherSeconds = since(t3);
-  st.seconds = since(t0);
+  st.components = tl.finish();
+  st.seconds = tl.wallSeconds();
+  st.peakMemoryBytes = peakResidentBytes();
   if (stats) *stats = st;
   return img;
 }

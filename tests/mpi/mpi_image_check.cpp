@@ -7,6 +7,7 @@
 //                                 an extreme hot spot, P > image rows)
 #include <mpi.h>
 
+#include <cmath>
 #include <cstring>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -121,6 +122,12 @@ int main(int argc, char** argv) {
         for (auto& [cname, cam] : cams) {
           FrameStats fs;
           Image img = dr.render(cam, tf, &fs);
+          // The eleven components tile the frame; the counters obey the invariants.
+          double sum = 0;
+          for (double c : fs.components) sum += c;
+          check(std::fabs(sum - fs.seconds) <= 0.02 * fs.seconds + 2e-4,
+                sc.name + ": components " + std::to_string(sum) + " s vs wall " + std::to_string(fs.seconds) + " s");
+          check(fs.received == fs.merges + fs.dropped + fs.composited, sc.name + ": merged + dropped + composited");
           if (!root) continue;
           // The single-rank image of the same scene.
           RenderOptions so = o;

@@ -1,0 +1,89 @@
+#include "stats/frame_report.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "stats/timeline.hpp"
+
+namespace tetvr::stats {
+namespace {
+// The counters in a fixed order (their JSON names).
+struct Field {
+  const char* name;
+  uint64_t FrameStats::*member;
+};
+const Field kCounters[] = {{"cells_projected", &FrameStats::cells},     {"cells_culled", &FrameStats::culledCells},
+                           {"cells_clipped", &FrameStats::clippedCells}, {"regions_culled", &FrameStats::culledRegions},
+                           {"segments_generated", &FrameStats::segments}, {"segments_sent", &FrameStats::segmentsSent},
+                           {"segments_received", &FrameStats::segmentsReceived},
+                           {"segments_merged_in", &FrameStats::received}, {"merges", &FrameStats::merges},
+                           {"segments_dropped", &FrameStats::dropped},    {"runs_composited", &FrameStats::composited},
+                           {"messages_sent", &FrameStats::messagesSent},  {"bytes_sent", &FrameStats::bytesSent},
+                           {"blocked_sends", &FrameStats::blockedSends},  {"peak_unmerged_runs", &FrameStats::peakRuns},
+                           {"peak_memory_bytes", &FrameStats::peakMemoryBytes}};
+constexpr int kNumCounters = int(sizeof(kCounters) / sizeof(kCounters[0]));
+static_assert(kNumCounters + 11 + 1 <= kPackedFrameStats, "packing space");
+}  // namespace
+
+void packFrameStats(const FrameStats& s, double* out) {
+  for (int i = 0; i < 11; ++i) out[i] = s.components[size_t(i)];
+  out[11] = s.seconds;
+  for (int i = 0; i < kNumCounters; ++i) out[12 + i] = double(s.*kCounters[i].member);
+}
+
+FrameStats unpackFrameStats(const double* in) {
+  FrameStats s;
+  for (int i = 0; i < 11; ++i) s.components[size_t(i)] = in[i];
+  s.seconds = in[11];
+  for (int i = 0; i < kNumCounters; ++i) s.*kCounters[i].member = uint64_t(in[12 + i]);
+  return s;
+}
+
+nlohmann::json frameStatsJson(const FrameStats& s, int rank) {
+  nlohmann::json comp, cnt;
+  double sum = 0;
+  for (int i = 0; i < 11; ++i) {
+    comp[componentName(Component(i))] = s.components[size_t(i)];
+    sum += s.components[size_t(i)];
+  }
+  for (int i = 0; i < kNumCounters; ++i) cnt[kCounters[i].name] = s.*kCounters[i].member;
+  cnt["peak_unmerged_share"] = s.received ? double(s.peakRuns) / double(s.received) : 0.0;
+  return {{"rank", rank}, {"wall_s", s.seconds}, {"components_sum_s", sum}, {"components", comp}, {"counters", cnt}};
+}
+
+std::string breakdownTable(const std::vector<std::vector<FrameStats>>& frames) {
+  if (frames.empty() || frames[0].empty()) return "";
+  const size_t P = frames[0].size();
+  std::vector<std::array<double, 12>> perRank(P, std::array<double, 12>{});
+  double wall = 0;
+  for (auto& f : frames) {
+    double fw = 0;
+    for (size_t r = 0; r < P; ++r) {
+      for (int i = 0; i < 11; ++i) perRank[r][size_t(i)] += f[r].components[size_t(i)];
+      perRank[r][11] += f[r].seconds;
+      fw = std::max(fw, f[r].seconds);
+    }
+    wall += fw;
+  }
+  std::string out;
+  char line[200];
+  std::snprintf(line, sizeof line, "%-10s %10s %10s %10s %9s\n", "component", "min s", "mean s", "max s", "max/mean");
+  out += line;
+  for (int i = 0; i < 12; ++i) {
+    double lo = 1e300, hi = 0, sum = 0;
+    for (size_t r = 0; r < P; ++r) {
+      double v = perRank[r][size_t(i)];
+      lo = std::min(lo, v), hi = std::max(hi, v), sum += v;
+    }
+    double mean = sum / double(P);
+    std::snprintf(line, sizeof line, "%-10s %10.4f %10.4f %10.4f %9.2f\n", i < 11 ? componentName(Component(i)) : "frame",
+                  lo, mean, hi, mean > 0 ? hi / mean : 1.0);
+    out += line;
+  }
+  std::snprintf(line, sizeof line, "%zu frame(s) on %zu rank(s): %.4f s per frame, %.2f frames/s\n", frames.size(), P,
+                wall / double(frames.size()), wall > 0 ? double(frames.size()) / wall : 0.0);
+  out += line;
+  return out;
+}
+
+}  // namespace tetvr::stats
