@@ -102,11 +102,12 @@ void SegmentExchange::beginFrame(stats::Timeline* timeline) {
   for (size_t i = 0; i < m.recvReq.size(); ++i) m.post(i, size_t(m_depth) * sizeof(RaySegment));
 }
 
-size_t SegmentExchange::poll() {
+size_t SegmentExchange::pollAs(bool chargePoll) {
   Impl& m = *m_impl;
   size_t total = 0;
   using stats::Component;
-  stats::Scoped scope(m.tl, Component::Poll);
+  const Component home = chargePoll || !m.tl ? Component::Poll : m.tl->current();
+  stats::Scoped scope(m.tl, home);
   while (true) {
     int count = 0;
     checkMpi(MPI_Testsome(int(m.recvReq.size()), m.recvReq.data(), &count, m.indices.data(), m.statuses.data()),
@@ -124,7 +125,7 @@ size_t SegmentExchange::poll() {
       m_counters.segmentsReceived += n;
       ++m_counters.messagesReceived;
       m.post(i, size_t(m_depth) * sizeof(RaySegment));
-      if (m.tl) m.tl->to(Component::Poll);
+      if (m.tl) m.tl->to(home);
     }
     total += size_t(count);
   }
@@ -154,11 +155,11 @@ void SegmentExchange::sendCurrent(int dest) {
   // Every buffer to `dest` is in flight: merge incoming work until one is free.
   ++m_counters.blockedSends;
   m.backoff.reset();
+  stats::Scoped wait(m.tl, Component::SendWait);
   while (true) {
-    if (poll() > 0) m.backoff.reset();
+    if (pollAs(false) > 0) m.backoff.reset();
     checkMpi(MPI_Test(&m.sendReq[next], &done, MPI_STATUS_IGNORE), "MPI_Test");
     if (done) break;
-    stats::Scoped wait(m.tl, Component::SendWait);
     m.backoff.idle();
   }
 }
@@ -171,31 +172,27 @@ void SegmentExchange::finish() {
   MPI_Request barrier = MPI_REQUEST_NULL;
   bool inBarrier = false;
   m.backoff.reset();
+  // Waiting for segments (recv_wait) until this rank joins the consensus, then
+  // for the others (sync_wait); merging what arrives meanwhile (poll()).
+  stats::Scoped waiting(m.tl, Component::RecvWait);
   while (true) {
-    bool progressed = poll() > 0;
+    bool progressed = pollAs(false) > 0;
     int done = 0;
     if (!inBarrier) {
       checkMpi(MPI_Testall(int(m.sendReq.size()), m.sendReq.data(), &done, MPI_STATUSES_IGNORE), "MPI_Testall");
       if (done) {
         // Every message this rank sent has been matched: join the consensus.
-        stats::Scoped sync(m.tl, Component::SyncWait);
+        if (m.tl) m.tl->to(Component::SyncWait);
         checkMpi(MPI_Ibarrier(MPI_COMM_WORLD, &barrier), "MPI_Ibarrier");
         inBarrier = true;
         progressed = true;
       }
     } else {
-      stats::Scoped sync(m.tl, Component::SyncWait);
       checkMpi(MPI_Test(&barrier, &done, MPI_STATUS_IGNORE), "MPI_Test");
       if (done) break;
     }
-    if (progressed) {
-      m.backoff.reset();
-    } else {
-      // Idle: waiting for segments (recv_wait) until this rank joins the
-      // consensus, then for the others (sync_wait).
-      stats::Scoped wait(m.tl, inBarrier ? Component::SyncWait : Component::RecvWait);
-      m.backoff.idle();
-    }
+    if (progressed) m.backoff.reset();
+    else m.backoff.idle();
   }
   stats::Scoped sync(m.tl, Component::SyncWait);
   // All messages of the frame are matched: cancel the idle receives and

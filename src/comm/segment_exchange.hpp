@@ -60,8 +60,9 @@ class SegmentExchange {
     m_storage[(size_t(dest) * size_t(m_nbuf) + size_t(o.slot)) * size_t(m_depth) + o.n] = s;
     if (++o.n == uint32_t(m_depth)) sendCurrent(dest);
   }
-  // Merges every buffer that has arrived; returns how many.
-  size_t poll();
+  // Merges every buffer that has arrived; returns how many. The test is
+  // charged to t_poll, or, inside a wait, to that wait.
+  size_t poll() { return pollAs(true); }
   // No cells left: flush, merge until the whole exchange is complete.
   void finish();
   const ExchangeCounters& counters() const { return m_counters; }
@@ -72,6 +73,7 @@ class SegmentExchange {
     int slot = 0;
   };
   void sendCurrent(int dest);
+  size_t pollAs(bool chargePoll);
   struct Impl;
   std::unique_ptr<Impl> m_impl;
   std::vector<Out> m_out;

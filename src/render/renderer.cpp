@@ -101,17 +101,28 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
     batch.push_back({packPixel(x, y), zin, zout, c[0], c[1], c[2], c[3]});
   };
+  // (Only switching components when there is work for them keeps the timer
+  // cost low for the many cells that cover no pixel.)
   auto flushBatch = [&] {
-    tl.to(Component::Merge);
     if (!ex) {
+      if (batch.empty()) return;
+      tl.to(Component::Merge);
       for (const RaySegment& s : batch) store.insert(pixelY(s.pixel) * uint32_t(W) + pixelX(s.pixel), s);
     } else {
-      for (const RaySegment& s : batch)
-        if (part.owner(pixelX(s.pixel), pixelY(s.pixel)) == me) store.insert(part.local(pixelX(s.pixel), pixelY(s.pixel)), s);
-      tl.to(Component::Copy);
-      for (const RaySegment& s : batch) {
-        int dest = part.owner(pixelX(s.pixel), pixelY(s.pixel));
-        if (dest != me) ex->push(dest, s);
+      size_t remote = 0;
+      if (!batch.empty()) {
+        tl.to(Component::Merge);
+        for (const RaySegment& s : batch) {
+          if (part.owner(pixelX(s.pixel), pixelY(s.pixel)) == me) store.insert(part.local(pixelX(s.pixel), pixelY(s.pixel)), s);
+          else ++remote;
+        }
+      }
+      if (remote) {
+        tl.to(Component::Copy);
+        for (const RaySegment& s : batch) {
+          int dest = part.owner(pixelX(s.pixel), pixelY(s.pixel));
+          if (dest != me) ex->push(dest, s);
+        }
       }
       ex->poll();
     }
@@ -131,8 +142,8 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
       const uint32_t e = std::min(reg.end, c + block);
       for (uint32_t k = c; k < e; ++k) render::scanConvertCell(fc, m.mesh.cells[k], sink, sc, scratch);
       flushBatch();
-      tl.to(Component::Misc);
     }
+    tl.to(Component::Misc);
   }
   if (ex) {
     tl.to(Component::Copy);

@@ -36,6 +36,7 @@ class Timeline {
  public:
   void start(Component c);
   void to(Component c) {
+    if (c == m_cur) return;  // no interval to close: no timer read, no cost
     uint64_t t = ticks();
     m_ticks[size_t(m_cur)] += t - m_last;
     ++m_switches[size_t(m_cur)];
