@@ -125,9 +125,10 @@ int main(int argc, char** argv) {
           // The eleven components tile the frame; the counters obey the invariants.
           double sum = 0;
           for (double c : fs.components) sum += c;
-          // (At buffer depth 1 every segment is a message and the timers' own
-          // cost, which is subtracted, can pass 2% of a frame: not checked there.)
-          if (st.depth >= 25)
+          // (With a buffer depth of 1, or a poll after every cell, the timers'
+          // own cost, which is subtracted, can pass 2% of these tiny frames:
+          // not checked there.)
+          if (st.depth >= 25 && st.poll >= 4)
             check(std::fabs(sum - fs.seconds) <= 0.02 * fs.seconds + 2e-4,
                 sc.name + ": components " + std::to_string(sum) + " s vs wall " + std::to_string(fs.seconds) + " s");
           check(fs.received == fs.merges + fs.dropped + fs.composited, sc.name + ": merged + dropped + composited");
