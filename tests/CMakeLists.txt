@@ -2,7 +2,8 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 set(TEST_DEFS TETVR_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
               TETVR_TEST_OUTPUT="${CMAKE_CURRENT_BINARY_DIR}/output"
-              TETVR_CLI="$<TARGET_FILE:tetvr_cli>")
+              TETVR_CLI="$<TARGET_FILE:tetvr_cli>"
+              TETVR_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 # The independent float64 reference integrator, for the tests only.
 add_library(tetvr_reference STATIC reference/reference_integrator.cpp)

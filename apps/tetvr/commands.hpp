@@ -8,6 +8,8 @@ void addRender(CLI::App& app);
 void addInfo(CLI::App& app);
 void addGenerate(CLI::App& app);
 void addDiff(CLI::App& app);
+void addSimulate(CLI::App& app);
+void addPlot(CLI::App& app);
 
 // Parses "WxH".
 void parseSize(const std::string& s, int& w, int& h);

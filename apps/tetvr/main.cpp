@@ -16,6 +16,8 @@ int main(int argc, char** argv) {
   tetvr::cli::addInfo(app);
   tetvr::cli::addGenerate(app);
   tetvr::cli::addDiff(app);
+  tetvr::cli::addSimulate(app);
+  tetvr::cli::addPlot(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

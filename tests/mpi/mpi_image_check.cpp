@@ -13,6 +13,8 @@
 #include <nlohmann/json.hpp>
 
 #include "comm/communicator.hpp"
+#include "render/scale_model.hpp"
+#include "stats/frame_report.hpp"
 #include "tetvr/generate.hpp"
 #include "tetvr/renderer.hpp"
 
@@ -132,6 +134,25 @@ int main(int argc, char** argv) {
             check(std::fabs(sum - fs.seconds) <= 0.02 * fs.seconds + 2e-4,
                 sc.name + ": components " + std::to_string(sum) + " s vs wall " + std::to_string(fs.seconds) + " s");
           check(fs.received == fs.merges + fs.dropped + fs.composited, sc.name + ": merged + dropped + composited");
+          // The scale model predicts every rank's counters exactly.
+          double packed[stats::kPackedFrameStats];
+          stats::packFrameStats(fs, packed);
+          auto all = comm.gather(packed, 0);
+          if (root) {
+            render::ScaleModel model(sc.mesh, cam, tf, o.width, o.height);
+            auto pred = model.predict(comm.size(), render::parseInterleave(st.interleave), st.depth);
+            for (int r = 0; r < comm.size(); ++r) {
+              FrameStats m = stats::unpackFrameStats(&all[size_t(r) * stats::kPackedFrameStats]);
+              const auto& q = pred.perRank[size_t(r)];
+              check(m.segments == q.segments && m.received == q.mergedIn && m.segmentsSent == q.sent &&
+                        m.messagesSent == q.messages,
+                    sc.name + " " + cname + ": simulate differs from rank " + std::to_string(r) + " (generated " +
+                        std::to_string(m.segments) + "/" + std::to_string(q.segments) + ", merged in " +
+                        std::to_string(m.received) + "/" + std::to_string(q.mergedIn) + ", sent " +
+                        std::to_string(m.segmentsSent) + "/" + std::to_string(q.sent) + ", messages " +
+                        std::to_string(m.messagesSent) + "/" + std::to_string(q.messages) + ")");
+            }
+          }
           if (!root) continue;
           // The single-rank image of the same scene.
           RenderOptions so = o;
