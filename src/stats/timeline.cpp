@@ -1,5 +1,6 @@
 #include "stats/timeline.hpp"
 
+#include <algorithm>
 #include <chrono>
 #if defined(__x86_64__) || defined(__i386__)
 #include <x86intrin.h>
@@ -37,13 +38,19 @@ double secondsPerTick() {
 
 double switchCostSeconds() {
   static const double s = [] {
+    // The least of several short runs: a run that was descheduled (a loaded
+    // machine) must not inflate the cost that is subtracted.
     Timeline t;
     t.start(Component::Misc);
-    const int n = 20000;
-    uint64_t a = ticks();
-    for (int i = 0; i < n; ++i) t.to(i & 1 ? Component::Scvt : Component::Merge);
-    uint64_t b = ticks();
-    return double(b - a) * secondsPerTick() / n;
+    const int n = 1000;
+    double best = 1e300;
+    for (int rep = 0; rep < 20; ++rep) {
+      uint64_t a = ticks();
+      for (int i = 0; i < n; ++i) t.to(i & 1 ? Component::Scvt : Component::Merge);
+      uint64_t b = ticks();
+      best = std::min(best, double(b - a) * secondsPerTick() / n);
+    }
+    return best;
   }();
   return s;
 }
