@@ -38,7 +38,19 @@ void SegmentStore::insert(uint32_t local, float zin, float zout, float r, float 
   // Insertion point: after every run that starts at or before zin. Segments
   // mostly arrive behind what is there (front-to-back regions): scan from the back.
   int i = n;
-  while (i > 0 && runs[i - 1].zin > zin) --i;
+  if (n > 8 && runs[n - 1].zin > zin) {
+    // A late segment (from another rank, or out of order) belongs further to
+    // the front of a long list: binary search instead of a long scan.
+    int lo = 0, hi = n;  // first run with zin > zin
+    while (lo < hi) {
+      int mid = (lo + hi) / 2;
+      if (runs[mid].zin > zin) hi = mid;
+      else lo = mid + 1;
+    }
+    i = lo;
+  } else {
+    while (i > 0 && runs[i - 1].zin > zin) --i;
+  }
   int target;
   if (i > 0 && runs[i - 1].zout == zin) {
     Run& p = runs[i - 1];
