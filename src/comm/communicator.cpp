@@ -2,6 +2,8 @@
 
 #include <mpi.h>
 
+#include <algorithm>
+#include <climits>
 #include <functional>
 
 #include "comm/mpi_check.hpp"
@@ -74,6 +76,7 @@ std::string Communicator::broadcastString(const std::string& s, int root) {
 }
 
 std::vector<float> Communicator::gatherFloats(const std::vector<float>& local, int root, std::vector<int>* countsOut) {
+  if (local.size() > size_t(INT32_MAX)) throw std::runtime_error("image part too large to gather (over 2^31 floats)");
   int n = int(local.size());
   std::vector<int> counts(static_cast<size_t>(m_size)), displs(static_cast<size_t>(m_size));
   checkMpi(MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, root, MPI_COMM_WORLD), "MPI_Gather");
@@ -104,6 +107,27 @@ void rootOrFail(Communicator& comm, const std::function<void()>& f) {
   if (!error.empty()) throw InputError(error);
 }
 
+namespace {
+// Point-to-point transfers of any size: MPI counts are ints, so send in pieces.
+constexpr size_t kChunk = size_t(1) << 30;
+void sendBytes(const void* data, size_t n, int dest, int tag) {
+  const char* p = static_cast<const char*>(data);
+  for (size_t off = 0; off < n || off == 0; off += kChunk) {
+    int len = int(std::min(kChunk, n - off));
+    checkMpi(MPI_Send(p + off, len, MPI_BYTE, dest, tag, MPI_COMM_WORLD), "MPI_Send");
+    if (n == 0) break;
+  }
+}
+void recvBytes(void* data, size_t n, int src, int tag) {
+  char* p = static_cast<char*>(data);
+  for (size_t off = 0; off < n || off == 0; off += kChunk) {
+    int len = int(std::min(kChunk, n - off));
+    checkMpi(MPI_Recv(p + off, len, MPI_BYTE, src, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE), "MPI_Recv");
+    if (n == 0) break;
+  }
+}
+}  // namespace
+
 TetMesh distributeMesh(TetMesh* global, Communicator& comm, DistributionReport* report) {
   const int P = comm.size(), me = comm.rank();
   constexpr int kNodeTag = 21, kCellTag = 22;
@@ -119,10 +143,8 @@ TetMesh distributeMesh(TetMesh* global, Communicator& comm, DistributionReport* 
       TetMesh part = partition::extractRoundRobin(*global, r, P);
       uint64_t counts[2] = {part.nodes.size(), part.cells.size()};
       checkMpi(MPI_Send(counts, 2, MPI_UINT64_T, r, kNodeTag, MPI_COMM_WORLD), "MPI_Send");
-      checkMpi(MPI_Send(part.nodes.data(), int(part.nodes.size() * sizeof(Node)), MPI_BYTE, r, kNodeTag, MPI_COMM_WORLD),
-               "MPI_Send");
-      checkMpi(MPI_Send(part.cells.data(), int(part.cells.size() * sizeof(Cell)), MPI_BYTE, r, kCellTag, MPI_COMM_WORLD),
-               "MPI_Send");
+      sendBytes(part.nodes.data(), part.nodes.size() * sizeof(Node), r, kNodeTag);
+      sendBytes(part.cells.data(), part.cells.size() * sizeof(Cell), r, kCellTag);
       rep.bytesSentTotal += counts[0] * sizeof(Node) + counts[1] * sizeof(Cell);
     }
     local = partition::extractRoundRobin(*global, 0, P);
@@ -133,12 +155,8 @@ TetMesh distributeMesh(TetMesh* global, Communicator& comm, DistributionReport* 
     checkMpi(MPI_Recv(counts, 2, MPI_UINT64_T, 0, kNodeTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE), "MPI_Recv");
     local.nodes.resize(counts[0]);
     local.cells.resize(counts[1]);
-    checkMpi(MPI_Recv(local.nodes.data(), int(counts[0] * sizeof(Node)), MPI_BYTE, 0, kNodeTag, MPI_COMM_WORLD,
-                      MPI_STATUS_IGNORE),
-             "MPI_Recv");
-    checkMpi(MPI_Recv(local.cells.data(), int(counts[1] * sizeof(Cell)), MPI_BYTE, 0, kCellTag, MPI_COMM_WORLD,
-                      MPI_STATUS_IGNORE),
-             "MPI_Recv");
+    recvBytes(local.nodes.data(), counts[0] * sizeof(Node), 0, kNodeTag);
+    recvBytes(local.cells.data(), counts[1] * sizeof(Cell), 0, kCellTag);
     rep.bytesReceived = counts[0] * sizeof(Node) + counts[1] * sizeof(Cell);
   }
   comm.broadcast(range, 0);
