@@ -74,30 +74,6 @@ inline double asymptotic(double x, double sign) {
   return sum;
 }
 
-// Coefficients of the small-depth expansion P(a, b) = sum c[r][t] a^r b^t,
-// 1 <= r + t <= 8, from T(u) = exp(-(a p(u) + b q(u))), p = u - u^2/2, q = u^2/2.
-constexpr int kOrder = 8;
-struct SmallDepth {
-  double c[kOrder + 1][kOrder + 1] = {};
-  SmallDepth() {
-    double fact[kOrder + 1] = {1};
-    for (int i = 1; i <= kOrder; ++i) fact[i] = fact[i - 1] * i;
-    for (int r = 0; r <= kOrder; ++r)
-      for (int t = 0; r + t <= kOrder; ++t) {
-        if (r + t == 0) continue;
-        // I(r, t) = int_0^1 u^r (1 - u/2)^r u^(2t) / 2^t du
-        double I = 0, binom = 1;
-        for (int i = 0; i <= r; ++i) {
-          I += binom * std::pow(-0.5, i) / (std::pow(2.0, t) * (r + i + 2 * t + 1));
-          binom = binom * (r - i) / (i + 1);
-        }
-        double sign = ((r + t) % 2) ? 1.0 : -1.0;
-        c[r][t] = sign * I / (fact[r] * fact[t]);
-      }
-  }
-};
-const SmallDepth kSmall;
-
 }  // namespace
 
 double erfcx(double x) {
@@ -110,43 +86,30 @@ double dawson(double x) {
   return asymptotic(x, 1.0) * 0.5 / x;
 }
 
-// P(a, b) by Horner in a, truncated at total order N (error < max(a,b)^(N+1) / (N+1)!).
-template <int N>
-inline double smallP(double a, double b) {
-  double P = 0;
-  for (int r = N; r >= 0; --r) {
-    double inner = 0;
-    for (int t = N - r; t >= 0; --t) inner = inner * b + kSmall.c[r][t];
-    P = P * a + inner;
-  }
-  return P;
-}
+namespace detail {
 
-// 1 - exp(-m) for small m by nested Horner: m (1 - m/2 (1 - m/3 (...))).
-template <int N>
-inline double smallA(double m) {
-  static constexpr double inv[12] = {0, 1, 1.0 / 2, 1.0 / 3, 1.0 / 4, 1.0 / 5, 1.0 / 6, 1.0 / 7, 1.0 / 8, 1.0 / 9, 1.0 / 10, 1.0 / 11};
-  double A = 0;
-  for (int n = N; n >= 1; --n) A = m * inv[n] * (1.0 - A);
-  return A;
+SmallDepth::SmallDepth() {
+  double fact[kSmallOrder + 1] = {1};
+  for (int i = 1; i <= kSmallOrder; ++i) fact[i] = fact[i - 1] * i;
+  for (int r = 0; r <= kSmallOrder; ++r)
+    for (int t = 0; r + t <= kSmallOrder; ++t) {
+      if (r + t == 0) continue;
+      // I(r, t) = int_0^1 u^r (1 - u/2)^r u^(2t) / 2^t du
+      double I = 0, binom = 1;
+      for (int i = 0; i <= r; ++i) {
+        I += binom * std::pow(-0.5, i) / (std::pow(2.0, t) * (r + i + 2 * t + 1));
+        binom = binom * (r - i) / (i + 1);
+      }
+      double sign = ((r + t) % 2) ? 1.0 : -1.0;
+      c[r][t] = sign * I / (fact[r] * fact[t]);
+    }
 }
+const SmallDepth kSmall;
 
-Attenuation attenuation(double a, double b) {
-  if (a < 0) a = 0;
-  if (b < 0) b = 0;
+Attenuation attenuationThick(double a, double b) {
   const double m = 0.5 * (a + b);
-  const double mx = a > b ? a : b;
-  // Small optical depth: polynomials exact to ~1e-14, no cancellation.
-  if (mx <= 0.006) {
-    double P = smallP<4>(a, b), A = smallA<6>(m);
-    return {P, A - P, A};
-  }
-  if (mx <= 0.032) {
-    double P = smallP<6>(a, b), A = smallA<8>(m);
-    return {P, A - P, A};
-  }
-  if (mx <= 0.125) {
-    double P = smallP<kOrder>(a, b), A = smallA<10>(m);
+  if (a <= 0.125 && b <= 0.125) {
+    double P = smallP<kSmallOrder>(a, b), A = smallA<10>(m);
     return {P, A - P, A};
   }
   const double zeta = std::exp(-m);
@@ -166,4 +129,5 @@ Attenuation attenuation(double a, double b) {
   return {P < 0 ? 0 : P, Q < 0 ? 0 : Q, A};
 }
 
+}  // namespace detail
 }  // namespace tetvr::transfer

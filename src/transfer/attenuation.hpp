@@ -14,7 +14,55 @@ namespace tetvr::transfer {
 struct Attenuation {
   double P, Q, A;
 };
-Attenuation attenuation(double a, double b);
+
+namespace detail {
+// Coefficients of the small-depth expansion P(a, b) = sum c[r][t] a^r b^t,
+// 1 <= r + t <= 8, from T(u) = exp(-(a p(u) + b q(u))), p = u - u^2/2, q = u^2/2.
+constexpr int kSmallOrder = 8;
+struct SmallDepth {
+  double c[kSmallOrder + 1][kSmallOrder + 1] = {};
+  SmallDepth();
+};
+extern const SmallDepth kSmall;
+
+// P(a, b) by Horner in a, truncated at total order N (error below
+// max(a, b)^(N+1) / ((N+1)! (N+2))).
+template <int N>
+inline double smallP(double a, double b) {
+  double P = 0;
+  for (int r = N; r >= 0; --r) {
+    double inner = 0;
+    for (int t = N - r; t >= 0; --t) inner = inner * b + kSmall.c[r][t];
+    P = P * a + inner;
+  }
+  return P;
+}
+// 1 - exp(-m) for small m, nested: m (1 - m/2 (1 - m/3 (...))).
+template <int N>
+inline double smallA(double m) {
+  double A = 0;
+  for (int n = N; n >= 1; --n) A = m * (1.0 / n) * (1.0 - A);
+  return A;
+}
+Attenuation attenuationThick(double a, double b);
+}  // namespace detail
+
+// Inline: thin segments (the common case) are two short polynomials, exact to
+// ~1e-14 with no cancellation; thicker ones go to the closed forms.
+inline Attenuation attenuation(double a, double b) {
+  if (a < 0) a = 0;
+  if (b < 0) b = 0;
+  const double mx = a > b ? a : b, m = 0.5 * (a + b);
+  if (mx <= 0.006) {
+    double P = detail::smallP<4>(a, b), A = detail::smallA<6>(m);
+    return {P, A - P, A};
+  }
+  if (mx <= 0.032) {
+    double P = detail::smallP<6>(a, b), A = detail::smallA<8>(m);
+    return {P, A - P, A};
+  }
+  return detail::attenuationThick(a, b);
+}
 
 // Scaled complementary error function exp(x^2) erfc(x) and Dawson's integral
 // exp(-x^2) * integral_0^x exp(t^2) dt, for x >= 0.

@@ -20,6 +20,7 @@ ViewTransform::ViewTransform(const Camera& c, int width, int height, const Bound
     m_halfH = t;
   }
   m_halfW = m_halfH * aspect;
+  m_invK = 1.0 / m_k;
   m_cu = width / 2.0 - 0.5;
   m_cv = height / 2.0 - 0.5;
   m_near = 0.0;

@@ -60,8 +60,8 @@ class ViewTransform {
   static int64_t toFixed(double u);
   // Pixel centre (i, j) in the eye plane at unit depth (perspective) or on the
   // camera plane (orthographic): the ray's direction per unit depth, or origin.
-  double rayA(double i) const { return (i - m_cu) / m_k; }
-  double rayB(double j) const { return -(j - m_cv) / m_k; }
+  double rayA(double i) const { return (i - m_cu) * m_invK; }
+  double rayB(double j) const { return (m_cv - j) * m_invK; }
   // World length of the ray per unit of depth at pixel (i, j).
   double rayLengthPerDepth(int i, int j) const {
     if (m_parallel) return 1.0;
@@ -77,7 +77,7 @@ class ViewTransform {
   Vec3 m_eye, m_right, m_up, m_forward;
   bool m_parallel;
   int m_w, m_h;
-  double m_k, m_cu, m_cv, m_near, m_halfH, m_halfW;
+  double m_k, m_invK, m_cu, m_cv, m_near, m_halfH, m_halfW;
 };
 
 }  // namespace tetvr::view
