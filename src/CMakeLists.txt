@@ -1,5 +1,5 @@
 file(GLOB TETVR_SOURCES CONFIGURE_DEPENDS
-  mesh/*.cpp transfer/*.cpp view/*.cpp partition/*.cpp render/*.cpp
+  io/*.cpp mesh/*.cpp transfer/*.cpp view/*.cpp partition/*.cpp render/*.cpp
   comm/*.cpp image/*.cpp stats/*.cpp)
 add_library(tetvr STATIC ${TETVR_SOURCES})
 target_include_directories(tetvr

@@ -4,6 +4,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "io/json_input.hpp"
 #include "mesh/byte_reader.hpp"
 #include <sstream>
 
@@ -69,12 +70,7 @@ nlohmann::json TransferFunction::toJson() const {
 
 TransferFunction parseTransferFunction(const std::string& text, const std::string& source) {
   auto fail = [&](const std::string& w) { throw InputError(source + ": " + w); };
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const std::exception& e) {
-    fail(std::string("invalid JSON: ") + e.what());
-  }
+  nlohmann::json j = io::parseJson(text, source);
   if (j.is_array()) {
     if (j.empty()) fail("empty preset list");
     j = j.front();  // a ParaView preset file is a list of presets: take the first

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "io/json_input.hpp"
 #include "mesh/byte_reader.hpp"
 #include <sstream>
 
@@ -37,12 +38,7 @@ nlohmann::json Camera::toJson() const {
 
 Camera parseCamera(const std::string& text, const std::string& source) {
   auto fail = [&](const std::string& w) { throw InputError(source + ": " + w); };
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const std::exception& e) {
-    fail(std::string("invalid JSON: ") + e.what());
-  }
+  nlohmann::json j = io::parseJson(text, source);
   if (!j.is_object()) fail("camera must be a JSON object");
   auto vec = [&](const char* key, Vec3 def, bool required) {
     if (!j.contains(key)) {
