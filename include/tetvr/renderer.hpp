@@ -44,7 +44,7 @@ struct FrameStats {
   uint64_t merges = 0, dropped = 0, composited = 0, peakRuns = 0;
   uint64_t peakMemoryBytes = 0;
   // Over all ranks (equal to this rank's values for one rank).
-  uint64_t totalSegments = 0, totalSent = 0, totalReceived = 0, maxPeakRuns = 0, totalStoreReceived = 0;
+  uint64_t totalSegments = 0, totalSent = 0, totalReceived = 0, maxPeakRuns = 0;
 };
 
 class Renderer {
@@ -61,7 +61,6 @@ class Renderer {
   const TetMesh& mesh() const;
   Bounds bounds() const;  // global bounds of the mesh
   uint64_t treeHash() const;
-  int regionCount() const;
 
  private:
   struct Impl;

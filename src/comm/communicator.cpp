@@ -22,11 +22,6 @@ MpiSession::~MpiSession() {
   MPI_Finalized(&fin);
   if (!fin) MPI_Finalize();
 }
-bool mpiInitialized() {
-  int done = 0;
-  MPI_Initialized(&done);
-  return done != 0;
-}
 std::string mpiLibraryVersion() {
   char v[MPI_MAX_LIBRARY_VERSION_STRING];
   int n = 0;

@@ -20,7 +20,6 @@ class MpiSession {
   MpiSession(const MpiSession&) = delete;
   MpiSession& operator=(const MpiSession&) = delete;
 };
-bool mpiInitialized();
 std::string mpiLibraryVersion();
 
 class Communicator final : public Collective {

@@ -70,7 +70,6 @@ Renderer::~Renderer() = default;
 const TetMesh& Renderer::mesh() const { return m_impl->mesh; }
 Bounds Renderer::bounds() const { return m_impl->bounds; }
 uint64_t Renderer::treeHash() const { return m_impl->tree.hash(); }
-int Renderer::regionCount() const { return int(m_impl->tree.regions.size()); }
 
 Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameStats* stats) {
   using stats::Component;
@@ -176,7 +175,7 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   if (!m.comm) {
     img = Image(W, H);
     img.rgba = std::move(local);
-    st.totalSegments = st.segments, st.maxPeakRuns = st.peakRuns, st.totalStoreReceived = st.received;
+    st.totalSegments = st.segments, st.maxPeakRuns = st.peakRuns;
   } else {
     std::vector<int> counts;
     std::vector<float> all = m.comm->gatherFloats(local, 0, &counts);
@@ -195,7 +194,7 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
     m.comm->allreduceSumU64(sums);
     uint64_t peak = st.peakRuns;
     m.comm->allreduceMaxU64({&peak, 1});
-    st.totalSegments = sums[0], st.totalSent = sums[1], st.totalReceived = sums[2], st.totalStoreReceived = sums[3];
+    st.totalSegments = sums[0], st.totalSent = sums[1], st.totalReceived = sums[2];
     st.maxPeakRuns = peak;
     if (sums[1] != sums[2] || sums[0] != sums[3])
       throw std::runtime_error("segment exchange lost segments: " + std::to_string(sums[1]) + " sent, " +
