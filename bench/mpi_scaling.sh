@@ -15,8 +15,10 @@ echo "mesh: $data, 400x400, views $views, median of $reps runs"
 run() {  # P, label, extra args
   local P=$1 label=$2; shift 2
   for r in $(seq "$reps"); do
-    mpiexec --oversubscribe --bind-to none -n "$P" build/tetvr render "$data" --size 400x400 --view $views \
-      --out '' --stats "$out/$label.$r.json" "$@" 2>/dev/null
+    # One rank per core where they fit (steadier timings); oversubscribed otherwise.
+    if [ "$P" -le "$(nproc)" ]; then bind=(--bind-to core); else bind=(--oversubscribe --bind-to none); fi
+    mpiexec "${bind[@]}" -n "$P" build/tetvr render "$data" --size 400x400 --view $views \
+      --out '' --no-table --stats "$out/$label.$r.json" "$@" 2>/dev/null
   done
   python3 - "$out" "$label" "$reps" "$P" <<'PY'
 import json, sys, statistics
