@@ -35,6 +35,7 @@ struct Renderer::Impl {
   render::SegmentStore* store = nullptr;
   const render::ImagePartition* part = nullptr;
   std::vector<RaySegment> batch;
+  std::vector<int> dests;
 };
 
 Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicator* comm) : m_impl(new Impl) {
@@ -96,6 +97,7 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   render::ScanCounters sc;
   std::vector<RaySegment> scratch;
   std::vector<RaySegment>& batch = m.batch;
+  std::vector<int>& dests = m.dests;
   batch.clear();
   auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
     batch.push_back({packPixel(x, y), zin, zout, c[0], c[1], c[2], c[3]});
@@ -108,20 +110,25 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
       tl.to(Component::Merge);
       for (const RaySegment& s : batch) store.insert(pixelY(s.pixel) * uint32_t(W) + pixelX(s.pixel), s);
     } else {
+      // Own pixels are merged; the others' segments are moved to the front of
+      // the batch with their destination, then copied into the send buffers.
       size_t remote = 0;
       if (!batch.empty()) {
         tl.to(Component::Merge);
+        dests.resize(batch.size());
         for (const RaySegment& s : batch) {
-          if (part.owner(pixelX(s.pixel), pixelY(s.pixel)) == me) store.insert(part.local(pixelX(s.pixel), pixelY(s.pixel)), s);
-          else ++remote;
+          const int dest = part.owner(pixelX(s.pixel), pixelY(s.pixel));
+          if (dest == me) {
+            store.insert(part.local(pixelX(s.pixel), pixelY(s.pixel)), s);
+          } else {
+            dests[remote] = dest;
+            batch[remote++] = s;
+          }
         }
       }
       if (remote) {
         tl.to(Component::Copy);
-        for (const RaySegment& s : batch) {
-          int dest = part.owner(pixelX(s.pixel), pixelY(s.pixel));
-          if (dest != me) ex->push(dest, s);
-        }
+        for (size_t i = 0; i < remote; ++i) ex->push(dests[i], batch[i]);
       }
       ex->poll();
     }

@@ -1,8 +1,10 @@
 // Distributed equals serial: run under mpiexec at any P. Rank 0 renders every
 // scene with a single-process renderer; all ranks then render the same scenes
 // from the round-robin distribution with many exchange settings, and every
-// image must equal the single-rank one within 1e-5. Also checks that the k-d
-// tree is identical on all ranks and that no segment is lost.
+// image must equal the single-rank one within 1e-5, and the float64 reference
+// integrator's within 0.01 (PSNR >= 50 dB). Also checks that the k-d tree is
+// identical on all ranks, that no segment is lost, that the components tile
+// each frame and that the scale model predicts every rank's counters.
 //   tetvr_mpi_check [--stress]   (--stress: buffer depth 1, random delays,
 //                                 an extreme hot spot, P > image rows)
 #include <mpi.h>
@@ -13,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "comm/communicator.hpp"
+#include "reference/reference_integrator.hpp"
 #include "render/scale_model.hpp"
 #include "stats/frame_report.hpp"
 #include "tetvr/generate.hpp"
@@ -165,6 +168,13 @@ int main(int argc, char** argv) {
                              std::to_string(st.regions) + ": max error " + std::to_string(d.maxAbs);
           check(d.maxAbs <= 1e-5, what);
           check(fs.totalSent == fs.totalReceived, what + ": segments lost");
+          // ... and both against the independent float64 reference (once per view).
+          if (&st == &settings.front()) {
+            Image want = test::referenceRender(sc.mesh, cam, tf, o.width, o.height);
+            ImageDiff dr2 = diffImages(img, want);
+            check(dr2.maxAbs <= 0.01 && dr2.psnr >= 50,
+                  what + ": against the reference: max " + std::to_string(dr2.maxAbs) + ", PSNR " + std::to_string(dr2.psnr));
+          }
           double cover = 0;
           for (size_t i = 3; i < ref.rgba.size(); i += 4) cover += ref.rgba[i] > 0;
           check(cover > 0, what + ": empty reference image");
