@@ -86,7 +86,7 @@ class LegacyParser {
           g.connectivity.assign(conn.begin(), conn.end());
         } else {
           m_in.seek(save);
-          auto list = readArray(size_t(b), "int", "CELLS", /*alreadyAtData=*/true);
+          auto list = readArray(size_t(b), "int", "CELLS");
           g.offsets.assign(1, 0);
           g.connectivity.clear();
           size_t p = 0;
@@ -123,7 +123,7 @@ class LegacyParser {
         auto lt = m_in.token();
         if (ieq(lt, "LOOKUP_TABLE")) m_in.line();
         else m_in.seek(save);
-        addAttribute(attributes, name, nc, attributeTuples, type, true);
+        addAttribute(attributes, name, nc, attributeTuples, type);
       } else if (key == "VECTORS" || key == "NORMALS") {
         auto name = std::string(m_in.requireToken("vector name"));
         auto type = std::string(m_in.requireToken("vector type"));
@@ -199,13 +199,13 @@ class LegacyParser {
     }
   }
   void addAttribute(std::vector<DataArray>* attrs, const std::string& name, int nc, size_t tuples,
-                    const std::string& type, bool = false) {
+                    const std::string& type) {
     if (!attrs) m_in.fail("attribute '" + name + "' before POINT_DATA or CELL_DATA");
     auto values = readArray(tuples * size_t(nc), type, name.c_str());
     attrs->push_back({name, nc, std::move(values)});
   }
 
-  std::vector<double> readArray(size_t n, const std::string& type, const char* what, bool = false) {
+  std::vector<double> readArray(size_t n, const std::string& type, const char* what) {
     std::vector<double> out(n);
     int ts = typeSize(type);
     if (ts < 0) m_in.fail("unknown data type '" + type + "' for " + what);

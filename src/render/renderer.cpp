@@ -5,7 +5,6 @@
 // the owned pixels and gather them on rank 0.
 #include "tetvr/renderer.hpp"
 
-#include <chrono>
 #include <fstream>
 
 #include "comm/communicator.hpp"

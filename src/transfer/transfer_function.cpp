@@ -1,12 +1,10 @@
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "io/json_input.hpp"
 #include "mesh/byte_reader.hpp"
-#include <sstream>
 
 #include "tetvr/transfer.hpp"
 #include "tetvr/types.hpp"

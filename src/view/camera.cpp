@@ -1,12 +1,10 @@
 #include "tetvr/camera.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "io/json_input.hpp"
 #include "mesh/byte_reader.hpp"
-#include <sstream>
 
 #include "tetvr/types.hpp"
 

@@ -84,8 +84,7 @@ int main(int argc, char** argv) {
       settings = {{"scanline", 1, 1, 64, 30}, {"pixel", 1, 4, 7, 30}, {"scanline", 3, 64, 64, 100}};
     }
     for (auto& sc : scenes) {
-      // Every rank needs the bounds for the presets: render serially on rank 0
-      // first, then share bounds through the distributed renderer.
+      // Rank 0 holds the whole mesh (for the serial reference); every rank gets its share.
       TetMesh global = sc.mesh;
       comm::DistributionReport dist;
       TetMesh local = comm::distributeMesh(&global, comm, &dist);
@@ -114,7 +113,6 @@ int main(int argc, char** argv) {
         zoom.zoom(4.0);
         cams.push_back({"zoom.persp", zoom});
         Camera inside;
-        inside.position = b.lo + Vec3(0.2, 0.3, 0.55) * 1.0;
         inside.position = Vec3(b.lo.x + 0.2 * (b.hi.x - b.lo.x), b.lo.y + 0.3 * (b.hi.y - b.lo.y),
                                b.lo.z + 0.55 * (b.hi.z - b.lo.z));
         inside.focalPoint = b.center();

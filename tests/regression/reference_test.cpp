@@ -43,6 +43,12 @@ void compare(const std::string& name, const TetMesh& mesh, const Camera& cam, co
   std::cout << name << ": max " << d.maxAbs << ", mean " << d.meanAbs << ", PSNR " << d.psnr << " dB\n";
 }
 
+struct WingScene {
+  TetMesh mesh = generateWing(20000);
+  Bounds bounds = mesh.bounds();
+  TransferFunction tf = bumpyTf(mesh.scalarMin, mesh.scalarMax, bounds.diagonal());
+};
+
 }  // namespace
 
 TEST(Reference, VtkPostSmall) {
@@ -76,9 +82,10 @@ TEST(Reference, SlacPillbox) {
 }
 
 TEST(Reference, GeneratedWingNonConvexWithHoles) {
-  TetMesh m = generateWing(20000);
-  Bounds b = m.bounds();
-  auto tf = bumpyTf(m.scalarMin, m.scalarMax, b.diagonal());
+  WingScene w;
+  TetMesh& m = w.mesh;
+  const Bounds& b = w.bounds;
+  const TransferFunction& tf = w.tf;
   Camera zoomed = presetCamera("iso", b, false);
   zoomed.focalPoint = Vec3(0.5, 0.8, 0.0);
   zoomed.zoom(3.0);
@@ -87,9 +94,9 @@ TEST(Reference, GeneratedWingNonConvexWithHoles) {
 }
 
 TEST(Reference, CameraInsideTheMesh) {
-  TetMesh m = generateWing(20000);
-  Bounds b = m.bounds();
-  auto tf = bumpyTf(m.scalarMin, m.scalarMax, b.diagonal());
+  WingScene w;
+  TetMesh& m = w.mesh;
+  const TransferFunction& tf = w.tf;
   Camera c;
   c.position = Vec3(-1.0, 0.9, 0.35);  // in the flow, ahead of the wing
   c.focalPoint = Vec3(0.6, 0.7, -0.1);
@@ -104,9 +111,10 @@ TEST(Reference, CameraInsideTheMesh) {
 }
 
 TEST(Reference, ShuffledCellsGiveTheSameImage) {
-  TetMesh m = generateWing(20000);
-  Bounds b = m.bounds();
-  auto tf = bumpyTf(m.scalarMin, m.scalarMax, b.diagonal());
+  WingScene w;
+  TetMesh& m = w.mesh;
+  const Bounds& b = w.bounds;
+  const TransferFunction& tf = w.tf;
   Camera cam = presetCamera("+x", b, true);
   Image a = renderWith(m, cam, tf, 128, 128);
   std::mt19937 rng(3);
