@@ -63,8 +63,15 @@ inline constexpr int kFaceE[4][3] = {{5, 4, 3}, {5, 2, 1}, {4, 2, 0}, {3, 1, 0}}
 // Parity of (face vertices, opposite vertex) relative to (0 1 2 3).
 inline constexpr int kFaceSign[4] = {-1, 1, -1, 1};
 
-inline int64_t floorDiv(int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
-inline int64_t ceilDiv(int64_t a, int64_t b) { return -floorDiv(-a, b); }
+// Floor and ceiling of a / b for b > 0.
+template <class Int = int64_t>
+inline Int floorDiv(Int a, Int b) {
+  return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
+template <class Int = int64_t>
+inline Int ceilDiv(Int a, Int b) {
+  return -floorDiv<Int>(-a, b);
+}
 
 void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, std::vector<RaySegment>& out);
 
@@ -89,7 +96,7 @@ inline void emitSegment(const FrameContext& f, int x, int y, double hF, double h
 
 template <class Int, class Sink>
 void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0, int x1, int y0, int y1, Sink& sink,
-                  ScanCounters& k) {
+                  ScanCounters& kc) {
   const view::ProjectedNode* P[4] = {&f.proj[id[0]], &f.proj[id[1]], &f.proj[id[2]], &f.proj[id[3]]};
   const Int one = Int(1) << view::kFixedShift;
   Int X[4], Y[4];
@@ -140,12 +147,27 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
   auto value = [&](const Face& fc, const Int* E, const double* v) {
     return (double(E[fc.ejk]) * v[fc.i] - double(E[fc.eik]) * v[fc.j] + double(E[fc.eij]) * v[fc.kk]) * fc.invA;
   };
+  // Along a row each edge bit (E + tie > 0) flips at most once, at a
+  // breakpoint found by exact integer division; between breakpoints the bits,
+  // and so the front and back faces, are constant. Only the pixels inside the
+  // projection are visited.
+  const int n = x1 - x0 + 1;
   for (int y = y0; y <= y1; ++y) {
-    Int E[6];
-    for (int e = 0; e < 6; ++e) E[e] = Erow[e];
-    for (int x = x0; x <= x1; ++x) {
-      unsigned bits = 0;
-      for (int e = 0; e < 6; ++e) bits |= unsigned(E[e] + tie[e] > 0) << e;
+    unsigned bits = 0;
+    int brk[6];
+    for (int e = 0; e < 6; ++e) {
+      const Int c = Erow[e] + tie[e];  // bit at x0 + k is c + k sx > 0
+      const bool b0 = c > 0;
+      bits |= unsigned(b0) << e;
+      brk[e] = n;
+      if (b0 == (c + Int(n - 1) * sx[e] > 0)) continue;  // no flip on this row
+      brk[e] = int(sx[e] > 0 ? floorDiv<Int>(-c, sx[e]) + 1 : ceilDiv<Int>(c, -sx[e]));
+    }
+    int k = 0;
+    while (k < n) {
+      int next = n;
+      for (int e = 0; e < 6; ++e)
+        if (brk[e] > k && brk[e] < next) next = brk[e];
       int fi = -1, bi = -1;
       for (int q = 0; q < nf; ++q)
         if ((bits & front[q].mask) == front[q].want) {
@@ -161,9 +183,16 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
       if (fi >= 0 && bi >= 0) {
         const Face& F = front[fi];
         const Face& B = back[bi];
-        emitSegment(f, x, y, value(F, E, h), value(F, E, hs), value(B, E, h), value(B, E, hs), sink, k);
+        Int E[6];
+        for (int e = 0; e < 6; ++e) E[e] = Erow[e] + Int(k) * sx[e];
+        for (int x = x0 + k; x < x0 + next; ++x) {
+          emitSegment(f, x, y, value(F, E, h), value(F, E, hs), value(B, E, h), value(B, E, hs), sink, kc);
+          for (int e = 0; e < 6; ++e) E[e] += sx[e];
+        }
       }
-      for (int e = 0; e < 6; ++e) E[e] += sx[e];
+      for (int e = 0; e < 6; ++e)
+        if (brk[e] == next) bits ^= 1u << e;
+      k = next;
     }
     for (int e = 0; e < 6; ++e) Erow[e] += sy[e];
   }
