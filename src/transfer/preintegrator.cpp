@@ -29,7 +29,7 @@ PreIntegrator::PreIntegrator(const TransferFunction& tf) {
   for (size_t i = 0; i + 1 < m_breaks.size(); ++i) m_intervals.push_back(make(m_breaks[i], m_breaks[i + 1]));
   m_intervals.push_back(make(m_breaks.back(), m_breaks.back()));  // above the last point
   // A uniform lookup for the interval of a scalar value.
-  const int nbins = 1024;
+  const int nbins = kBins;
   m_lo = m_breaks.front();
   double span = m_breaks.back() - m_lo;
   m_invWidth = span > 0 ? nbins / span : 0;
@@ -38,22 +38,18 @@ PreIntegrator::PreIntegrator(const TransferFunction& tf) {
     double s0 = span > 0 ? m_lo + b / m_invWidth : m_lo;
     m_bins[size_t(b)] = int(std::upper_bound(m_breaks.begin(), m_breaks.end(), s0) - m_breaks.begin());
   }
+  // Bin b is clean when no control point lies after the start of bin b - 1
+  // and at or before the start of bin b + 2.
+  m_clean.assign(nbins, -1);
+  if (span > 0)
+    for (int b = 1; b + 2 <= nbins; ++b)
+      if (m_bins[size_t(b - 1)] == m_bins[size_t(b + 2)]) m_clean[size_t(b)] = m_bins[size_t(b - 1)];
 }
 
-void PreIntegrator::integrate(double sf, double sb, double L, float out[4]) const {
+void PreIntegrator::integrateSplit(double sf, double sb, double L, float out[4]) const {
   double C[3] = {0, 0, 0}, A = 0;
   int k = intervalOf(sf);
   const int last = intervalOf(sb);
-  if (L > 0 && k == last) {
-    // The common case: one piece, colour and extinction linear along it.
-    const Interval& iv = m_intervals[size_t(k)];
-    double t0 = iv.t + iv.dt * (sf - iv.s0), t1 = iv.t + iv.dt * (sb - iv.s0);
-    Attenuation at = attenuation(t0 * L, t1 * L);
-    for (int c = 0; c < 3; ++c)
-      out[c] = float((iv.c[c] + iv.dc[c] * (sf - iv.s0)) * at.P + (iv.c[c] + iv.dc[c] * (sb - iv.s0)) * at.Q);
-    out[3] = float(at.A);
-    return;
-  }
   if (L > 0) {
     const double ds = sb - sf;
     double s0 = sf;

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "tetvr/transfer.hpp"
+#include "transfer/attenuation.hpp"
 
 namespace tetvr::transfer {
 
@@ -13,12 +14,35 @@ class PreIntegrator {
   explicit PreIntegrator(const TransferFunction& tf);
   // Premultiplied RGBA of a segment of length L whose scalar goes linearly from
   // sf (entry) to sb (exit).
-  void integrate(double sf, double sb, double L, float out[4]) const;
+  // Inline: the common segment lies within one piece of the transfer function.
+  void integrate(double sf, double sb, double L, float out[4]) const {
+    const int k = cleanInterval(sf);
+    if (L > 0 && k >= 0 && k == cleanInterval(sb)) {
+      const Interval& iv = m_intervals[size_t(k)];
+      const double dF = sf - iv.s0, dB = sb - iv.s0;
+      const Attenuation at = attenuation((iv.t + iv.dt * dF) * L, (iv.t + iv.dt * dB) * L);
+      // c(sf) P + c(sb) Q with c(s) = c + dc (s - s0).
+      const double w0 = at.P + at.Q, w1 = dF * at.P + dB * at.Q;
+      for (int c = 0; c < 3; ++c) out[c] = float(iv.c[c] * w0 + iv.dc[c] * w1);
+      out[3] = float(at.A);
+      return;
+    }
+    integrateSplit(sf, sb, L, out);
+  }
 
  private:
   struct Interval {  // c(s) = c + dc (s - s0), tau(s) = t + dt (s - s0)
     double s0, c[3], dc[3], t, dt;
   };
+  static constexpr int kBins = 1024;
+  // Any segment: split at every control point it crosses.
+  void integrateSplit(double sf, double sb, double L, float out[4]) const;
+  // s's interval when s falls in a bin that is, with its neighbours, free of
+  // control points (so rounding of the bin index cannot matter); else -1.
+  int cleanInterval(double s) const {
+    const double f = (s - m_lo) * m_invWidth;
+    return f >= 0 && f < double(kBins) ? m_clean[size_t(f)] : -1;
+  }
   // The number of control points <= s (the index of s's interval).
   int intervalOf(double s) const {
     const int n = int(m_breaks.size());
@@ -32,6 +56,7 @@ class PreIntegrator {
   std::vector<double> m_breaks;       // sorted control-point positions
   std::vector<Interval> m_intervals;  // m_breaks.size() + 1 (clamped ends)
   std::vector<int> m_bins;            // interval index at the start of each uniform bin
+  std::vector<int> m_clean;           // see cleanInterval
   double m_lo = 0, m_invWidth = 0;
 };
 
