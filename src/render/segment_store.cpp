@@ -6,21 +6,27 @@
 namespace tetvr::render {
 
 SegmentStore::SegmentStore(size_t pixels, float opaque) : m_heads(pixels), m_opaque(opaque) {
-  m_pool.reserve(pixels * 2);
+  m_pool.reserve(pixels * 2 * kFloatsPerRun);
 }
 
 void SegmentStore::grow(Head& h) {
-  uint8_t cls = uint8_t(h.capLog2 + 1);
-  uint32_t cap = 1u << (cls - 1);
+  const uint8_t cls = uint8_t(h.capLog2 + 1);
+  const uint32_t cap = 1u << (cls - 1), oldCap = h.capLog2 ? 1u << (h.capLog2 - 1) : 0u;
   uint32_t off;
   if (!m_free[cls].empty()) {
     off = m_free[cls].back();
     m_free[cls].pop_back();
   } else {
     off = uint32_t(m_pool.size());
-    m_pool.resize(m_pool.size() + cap);
+    m_pool.resize(m_pool.size() + size_t(cap) * kFloatsPerRun);
   }
-  if (h.count) std::memcpy(&m_pool[off], &m_pool[h.offset], sizeof(Run) * h.count);
+  if (h.count) {
+    const float* src = m_pool.data() + h.offset;
+    float* dst = m_pool.data() + off;
+    std::memcpy(dst, src, sizeof(float) * h.count);                              // zin
+    std::memcpy(dst + cap, src + oldCap, sizeof(float) * h.count);               // zout
+    std::memcpy(dst + 2 * cap, src + 2 * oldCap, sizeof(float) * 4 * h.count);   // rgba
+  }
   if (h.capLog2) m_free[h.capLog2].push_back(h.offset);
   h.offset = off;
   h.capLog2 = cls;
@@ -33,84 +39,92 @@ void SegmentStore::insert(uint32_t local, float zin, float zout, float r, float 
     ++m_counters.dropped;
     return;
   }
-  Run* runs = m_pool.data() + h.offset;
-  int n = h.count;
-  // Insertion point: after every run that starts at or before zin. Segments
-  // mostly arrive behind what is there (front-to-back regions): scan from the back.
-  int i = n;
-  if (n > 8 && runs[n - 1].zin > zin) {
-    // A late segment (from another rank, or out of order) belongs further to
-    // the front of a long list: binary search instead of a long scan.
-    int lo = 0, hi = n;  // first run with zin > zin
-    while (lo < hi) {
-      int mid = (lo + hi) / 2;
-      if (runs[mid].zin > zin) hi = mid;
-      else lo = mid + 1;
-    }
-    i = lo;
-  } else {
-    while (i > 0 && runs[i - 1].zin > zin) --i;
+  Block k = block(h);
+  const int n = h.count;
+  // The run this segment continues (it ends where the segment starts) and the
+  // run that continues it (it starts where the segment ends): one pass over
+  // the pixel's depths, no early exit.
+  int pred = -1, succ = -1;
+  for (int j = 0; j < n; ++j) {
+    pred = k.zout[j] == zin ? j : pred;
+    succ = k.zin[j] == zout ? j : succ;
   }
   int target;
-  if (i > 0 && runs[i - 1].zout == zin) {
-    Run& p = runs[i - 1];
-    over(p, r, g, b, a);
-    p.zout = zout;
+  if (pred >= 0) {
+    float* c = k.rgba + 4 * pred;
+    overInto(c, r, g, b, a);
+    k.zout[pred] = zout;
     ++m_counters.merges;
-    if (i < n && runs[i].zin == zout) {  // the segment bridged two runs
-      over(p, runs[i].r, runs[i].g, runs[i].b, runs[i].a);
-      p.zout = runs[i].zout;
-      std::memmove(runs + i, runs + i + 1, sizeof(Run) * size_t(n - i - 1));
+    target = pred;
+    if (succ >= 0 && succ != pred) {  // the segment bridges two runs
+      const float* q = k.rgba + 4 * succ;
+      overInto(c, q[0], q[1], q[2], q[3]);
+      k.zout[pred] = k.zout[succ];
+      ++m_counters.merges;
+      // Remove succ: the last run moves into its place.
+      const int last = n - 1;
+      if (pred == last) target = succ;
+      k.move(last, succ);
       --h.count;
       --m_counters.runs;
-      ++m_counters.merges;
     }
-    target = i - 1;
-  } else if (i < n && runs[i].zin == zout) {
-    Run& q = runs[i];
-    Run s{zin, q.zout, r, g, b, a};
-    over(s, q.r, q.g, q.b, q.a);
-    q = s;
+  } else if (succ >= 0) {
+    // The segment lies in front of run succ: succ = segment over succ.
+    float* c = k.rgba + 4 * succ;
+    float t = 1.0f - a;
+    c[0] = r + t * c[0];
+    c[1] = g + t * c[1];
+    c[2] = b + t * c[2];
+    c[3] = a + t * c[3];
+    k.zin[succ] = zin;
     ++m_counters.merges;
-    target = i;
+    target = succ;
   } else {
     if (h.count + 1u > (h.capLog2 ? (1u << (h.capLog2 - 1)) : 0u)) {
       grow(h);
-      runs = m_pool.data() + h.offset;
+      k = block(h);
     }
-    std::memmove(runs + i + 1, runs + i, sizeof(Run) * size_t(n - i));
-    runs[i] = Run{zin, zout, r, g, b, a};
+    k.zin[n] = zin;
+    k.zout[n] = zout;
+    float* c = k.rgba + 4 * n;
+    c[0] = r, c[1] = g, c[2] = b, c[3] = a;
     ++h.count;
     ++m_counters.runs;
     m_counters.peakRuns = std::max(m_counters.peakRuns, m_counters.runs);
-    target = i;
+    target = n;
   }
-  const Run& t = runs[target];
-  if (t.a >= m_opaque && t.zout < h.cutoff) {
-    h.cutoff = t.zout;
-    int keep = target + 1;
-    while (keep < h.count && runs[keep].zin < h.cutoff) ++keep;
-    int gone = h.count - keep;
-    if (gone > 0) {
-      // Runs are sorted by entry: those from `keep` on start behind the opaque run.
-      h.count = uint16_t(keep);
-      m_counters.runs -= uint64_t(gone);
-      m_counters.dropped += uint64_t(gone);
+  if (k.rgba[4 * target + 3] >= m_opaque && k.zout[target] < h.cutoff) {
+    // An opaque run hides every run that starts at or behind its exit.
+    h.cutoff = k.zout[target];
+    int j = 0;
+    while (j < h.count) {
+      if (k.zin[j] >= h.cutoff) {
+        k.move(h.count - 1, j);
+        --h.count;
+        --m_counters.runs;
+        ++m_counters.dropped;
+      } else {
+        ++j;
+      }
     }
   }
   if (h.count == 0xffff) throw std::runtime_error("more than 65535 unmerged runs on one pixel");
 }
 
-void SegmentStore::composite(uint32_t local, float out[4]) const {
+void SegmentStore::composite(uint32_t local, float out[4]) {
   const Head& h = m_heads[local];
-  const Run* runs = m_pool.data() + h.offset;
+  Block k = block(h);
+  // Runs are kept unordered; the few left at the end are sorted by entry.
+  for (int i = 1; i < h.count; ++i)
+    for (int j = i; j > 0 && k.zin[j - 1] > k.zin[j]; --j) k.swap(j - 1, j);
   float C[4] = {0, 0, 0, 0};
   for (int i = 0; i < h.count; ++i) {
+    const float* c = k.rgba + 4 * i;
     float t = 1.0f - C[3];
-    C[0] += t * runs[i].r;
-    C[1] += t * runs[i].g;
-    C[2] += t * runs[i].b;
-    C[3] += t * runs[i].a;
+    C[0] += t * c[0];
+    C[1] += t * c[1];
+    C[2] += t * c[2];
+    C[3] += t * c[3];
   }
   std::memcpy(out, C, sizeof C);
 }
