@@ -3,13 +3,15 @@
 function and camera with VTK's unstructured-grid volume mappers and with
 tetvr (1 and 2 ranks), times them (VTK's first frame apart), scores every
 image against the float64 reference integrator (PSNR, max error) and writes
-one side-by-side PNG per scene.
+one side-by-side PNG per scene. Each VTK mapper runs in its own process
+(this script with --worker), so that its peak memory can be reported beside
+tetvr's peak per rank.
 
 Run it through bench/compare_vtk.sh, which creates bench/.venv with the vtk
 wheel. Offscreen on a GPU-less machine VTK uses Mesa's EGL with llvmpipe
 (VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow).
 """
-import argparse, json, os, platform, statistics, subprocess, sys, tempfile, time
+import argparse, json, os, platform, resource, statistics, subprocess, sys, tempfile, time
 
 import numpy as np
 import vtk
@@ -133,6 +135,31 @@ def vtk_render(grid, prop, mapper_name, cams, W, H, repeats):
     return first, times, images
 
 
+def vtk_worker(a):
+    """One mapper in this process: renders the cameras, writes the images,
+    prints the times and the peak resident memory as JSON."""
+    tf = json.load(open(a.tf))
+    cams = json.load(open(a.cams))
+    W, H = map(int, a.size.split("x"))
+    grid, prop = vtk_volume(a.mesh, a.field, tf)
+    first, times, imgs = vtk_render(grid, prop, a.worker, cams, W, H, a.repeats)
+    for i, im in enumerate(imgs):
+        np.save(os.path.join(a.out, f"img{i}.npy"), im)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    print(json.dumps({"first": first, "times": times, "peak_bytes": peak, "cells": grid.GetNumberOfCells()}))
+
+
+def vtk_in_process(name, mesh, field, tf_path, cams, size, repeats, tmp):
+    cams_path = os.path.join(tmp, "cams.json")
+    json.dump(cams, open(cams_path, "w"))
+    out = tempfile.mkdtemp(dir=tmp)
+    cmd = [sys.executable, os.path.abspath(__file__), "--worker", name, "--mesh", mesh, "--field", field,
+           "--tf", tf_path, "--cams", cams_path, "--size", size, "--repeats", str(repeats), "--out", out]
+    r = json.loads(run(cmd).stdout.strip().splitlines()[-1])
+    imgs = [read_npy(os.path.join(out, f"img{i}.npy")) for i in range(len(cams))]
+    return r["first"], r["times"], imgs, r["peak_bytes"]
+
+
 def score(img, ref):
     """PSNR and max error of the colour over black (premultiplied RGB)."""
     d = img[..., :3] - ref[..., :3]
@@ -162,7 +189,11 @@ def main():
     ap.add_argument("--mappers", default=",".join(MAPPERS))
     ap.add_argument("--repeats", type=int, default=1, help="timed renders per view after the first")
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "compare_vtk"))
+    for opt in ("--worker", "--mesh", "--field", "--tf", "--cams", "--size"):
+        ap.add_argument(opt, help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.worker:
+        return vtk_worker(a)
     os.makedirs(a.out, exist_ok=True)
     views = a.views.split(",")
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores; VTK {vtk.vtkVersion.GetVTKVersion()}")
@@ -177,7 +208,10 @@ def main():
             for size in a.sizes.split(","):
                 W, H = map(int, size.split("x"))
                 t1, stats, npys = tetvr_frames(mesh, field, views, size, 1, tmp, f"{scene}_{size}_p1")
-                t2, _, _ = tetvr_frames(mesh, field, views, size, 2, tmp, f"{scene}_{size}_p2")
+                t2, stats2, _ = tetvr_frames(mesh, field, views, size, 2, tmp, f"{scene}_{size}_p2")
+                cells = stats["cells"]
+                peak = lambda j: max(r["counters"]["peak_memory_bytes"] for f in j["frames"] for r in f["ranks"])
+                mem1, mem2 = peak(stats), peak(stats2)
                 tf = stats["transfer_function"]
                 cams = [f["camera"] for f in stats["frames"]]
                 tf_path = os.path.join(tmp, "tf.json")
@@ -192,22 +226,26 @@ def main():
                 tet_imgs = [read_npy(p) for p in npys]
                 med1, med2 = statistics.median(t1), statistics.median(t2)
                 ps = [score(im, rf) for im, rf in zip(tet_imgs, refs)]
-                rows.append(("tetvr 1 rank", scene, size, med1, None, min(p[0] for p in ps), max(p[1] for p in ps), 1.0))
-                rows.append(("tetvr 2 ranks", scene, size, med2, None, min(p[0] for p in ps), max(p[1] for p in ps), med2 / med2))
+                psnr, err = min(p[0] for p in ps), max(p[1] for p in ps)
+                rows.append(("tetvr 1 rank", scene, size, med1, None, psnr, err, med1 / med2, mem1, cells))
+                rows.append(("tetvr 2 ranks", scene, size, med2, None, psnr, err, 1.0, mem2, cells))
                 pics = [[r[..., :3] for r in refs], [im[..., :3] for im in tet_imgs]]
-                grid, prop = vtk_volume(mesh, field, tf)
                 for name in a.mappers.split(","):
-                    first, times, imgs = vtk_render(grid, prop, name, cams, W, H, a.repeats)
+                    first, times, imgs, mem = vtk_in_process(name, mesh, field, tf_path, cams, size, a.repeats, tmp)
                     ps = [score(im, rf) for im, rf in zip(imgs, refs)]
                     med = statistics.median(times)
-                    rows.append((name, scene, size, med, first, min(p[0] for p in ps), max(p[1] for p in ps), med / med2))
+                    rows.append((name, scene, size, med, first, min(p[0] for p in ps), max(p[1] for p in ps), med / med2,
+                                 mem, cells))
                     pics.append([im[..., :3] for im in imgs])
                 write_png(os.path.join(a.out, f"{scene}_{size}.png"), pics)
                 print(f"  {scene} {size}: wrote {a.out}/{scene}_{size}.png (rows: reference, tetvr, {a.mappers})", flush=True)
-    print(f"\n{'mapper':22s} {'mesh':12s} {'size':10s} {'median s/frame':>14s} {'first s':>8s} {'x tetvr(2)':>10s} {'min PSNR':>9s} {'max err':>8s}")
-    for name, scene, size, med, first, psnr, err, ratio in rows:
+    print(f"\n{'mapper':22s} {'mesh':12s} {'size':10s} {'median s/frame':>14s} {'first s':>8s} {'x tetvr(2)':>10s} "
+          f"{'min PSNR':>9s} {'max err':>8s} {'peak MiB':>9s} {'B/cell':>7s}")
+    for name, scene, size, med, first, psnr, err, ratio, mem, cells in rows:
         fs = f"{first:8.3f}" if first is not None else " " * 8
-        print(f"{name:22s} {scene:12s} {size:10s} {med:14.4f} {fs} {ratio:10.1f} {psnr:9.1f} {err:8.4f}")
+        print(f"{name:22s} {scene:12s} {size:10s} {med:14.4f} {fs} {ratio:10.1f} {psnr:9.1f} {err:8.4f} "
+              f"{mem / 2**20:9.1f} {mem / cells:7.0f}")
+    print("(peak memory: the largest rank for tetvr, the whole process for VTK, both including the file reader)")
 
 
 if __name__ == "__main__":

@@ -26,17 +26,18 @@ d, label, reps, P = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
 runs = [json.load(open(f"{d}/{label}.{r}.json")) for r in range(1, reps + 1)]
 means = [statistics.mean(f["time_s"] for f in j["frames"]) for j in runs]
 j = runs[means.index(statistics.median(means))]
-msgs = [statistics.mean(f["ranks"][r]["messages_sent"] for f in j["frames"]) for r in range(P)]
-byts = [statistics.mean(f["ranks"][r]["bytes_sent"] for f in j["frames"]) for r in range(P)]
-share = max(r["peak_unmerged_share"] for f in j["frames"] for r in f["ranks"])
+msgs = [statistics.mean(f["ranks"][r]["counters"]["messages_sent"] for f in j["frames"]) for r in range(P)]
+byts = [statistics.mean(f["ranks"][r]["counters"]["bytes_sent"] for f in j["frames"]) for r in range(P)]
+share = max(r["counters"]["peak_unmerged_share"] for f in j["frames"] for r in f["ranks"])
 print(f"{label:34s} P={P}  mean frame {statistics.median(means):.4f} s   "
       f"per rank per frame: {statistics.mean(msgs):8.0f} messages, {statistics.mean(byts)/1e6:7.2f} MB   "
       f"peak unmerged {100*share:.1f}% of received")
 open(f"{d}/{label}.mean", "w").write(str(statistics.median(means)))
 PY
 }
-run 1 "P=1" ; run 2 "P=2 (depth 400, poll 4)"
-python3 -c "import sys; a=float(open('$out/P=1.mean').read()); b=float(open('$out/P=2 (depth 400, poll 4).mean').read()); print(f'speedup at 2 ranks: {a/b:.2f}')"
+run 1 "P=1" ; run 2 "P=2 (default depth and poll)"
+python3 -c "import sys; a=float(open('$out/P=1.mean').read()); b=float(open('$out/P=2 (default depth and poll).mean').read()); print(f'speedup at 2 ranks: {a/b:.2f}')"
+[ "${SPEEDUP_ONLY:-0}" = 1 ] && { rm -rf "$out"; exit 0; }
 for P in 2 8; do
   for depth in 25 200 400 2000; do
     for poll in 1 4 64; do
