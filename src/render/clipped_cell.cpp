@@ -32,9 +32,8 @@ struct Face {
   std::vector<int> edges;  // indices into the edge list
   Interp kind;
   bool front;
-  // Bary: local vertex ids and edge indices (jk, ik, ij) and 1/A.
-  int bi, bj, bk, ejk, eik, eij;
-  double invA;
+  // Bary: the face's plane in screen space, exactly as the unclipped path builds it.
+  FacePlane bary;
   // Plane: n . X = c in eye space, scalar s = s0 + g . (X - x0).
   Vec3 n, x0, g;
   double c, s0;
@@ -138,13 +137,7 @@ void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, 
     if (degenerate) continue;
     if (nin == 3) {
       face.kind = Interp::Bary;
-      face.bi = fv[0], face.bj = fv[1], face.bk = fv[2];
-      face.ejk = edgeOf(nodeV[fv[1]], nodeV[fv[2]]);
-      face.eik = edgeOf(nodeV[fv[0]], nodeV[fv[2]]);
-      face.eij = edgeOf(nodeV[fv[0]], nodeV[fv[1]]);
-      const Edge& jk = E[size_t(face.ejk)];
-      I128 A = edgeAt(jk, V, V[size_t(nodeV[fv[0]])].X, V[size_t(nodeV[fv[0]])].Y);
-      face.invA = 1.0 / double(A);
+      face.bary = makeFacePlane<I128>(f.proj[id[fv[0]]], f.proj[id[fv[1]]], f.proj[id[fv[2]]]);
     } else {
       face.kind = Interp::Plane;
       Vec3 a = e[fv[0]], b = e[fv[1]], c = e[fv[2]];
@@ -203,14 +196,11 @@ void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, 
   std::vector<I128> Ev(E.size());
   std::vector<int> bit(E.size());
   ScanCounters dummy;
-  const double h[4] = {in[0] ? f.proj[id[0]].h : 0, in[1] ? f.proj[id[1]].h : 0, in[2] ? f.proj[id[2]].h : 0,
-                       in[3] ? f.proj[id[3]].h : 0};
-  const double hs[4] = {in[0] ? f.proj[id[0]].hs : 0, in[1] ? f.proj[id[1]].hs : 0, in[2] ? f.proj[id[2]].hs : 0,
-                        in[3] ? f.proj[id[3]].hs : 0};
   auto faceValues = [&](const Face& F, int x, int y, double& hv, double& hsv) {
     if (F.kind == Interp::Bary) {
-      hv = (double(Ev[size_t(F.ejk)]) * h[F.bi] - double(Ev[size_t(F.eik)]) * h[F.bj] + double(Ev[size_t(F.eij)]) * h[F.bk]) * F.invA;
-      hsv = (double(Ev[size_t(F.ejk)]) * hs[F.bi] - double(Ev[size_t(F.eik)]) * hs[F.bj] + double(Ev[size_t(F.eij)]) * hs[F.bk]) * F.invA;
+      const double r = F.bary.dx(x);
+      hv = F.bary.rowH(y) + F.bary.hgx * r;
+      hsv = F.bary.rowHs(y) + F.bary.sgx * r;
       return;
     }
     double a = vt.rayA(x), b = vt.rayB(y), d;

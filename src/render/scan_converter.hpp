@@ -73,6 +73,37 @@ inline Int ceilDiv(Int a, Int b) {
   return -floorDiv<Int>(-a, b);
 }
 
+// The values h and hs over a face, linear in screen space, from its three
+// vertices in canonical (id) order: v = v_i + gx (X - X_i) + gy (Y - Y_i) in
+// fixed-point units. The two cells sharing a face build it from the same
+// inputs (the determinant is an exact integer) and evaluate it the same way,
+// so their depths there agree bit for bit and their segments merge exactly.
+struct FacePlane {
+  int64_t X0, Y0;
+  double h0, hs0, hgx, hgy, sgx, sgy;
+  // The row parts at pixel row y, then the value at column x.
+  double rowH(int y) const { return h0 + hgy * double(int64_t(y) * (int64_t(1) << view::kFixedShift) - Y0); }
+  double rowHs(int y) const { return hs0 + sgy * double(int64_t(y) * (int64_t(1) << view::kFixedShift) - Y0); }
+  double dx(int x) const { return double(int64_t(x) * (int64_t(1) << view::kFixedShift) - X0); }
+};
+
+template <class Int>
+inline FacePlane makeFacePlane(const view::ProjectedNode& pi, const view::ProjectedNode& pj,
+                               const view::ProjectedNode& pk) {
+  const Int d1x = Int(pj.X) - Int(pi.X), d1y = Int(pj.Y) - Int(pi.Y);
+  const Int d2x = Int(pk.X) - Int(pi.X), d2y = Int(pk.Y) - Int(pi.Y);
+  const double inv = 1.0 / double(d1x * d2y - d1y * d2x);
+  const double D1x = double(d1x), D1y = double(d1y), D2x = double(d2x), D2y = double(d2y);
+  const double dhj = pj.h - pi.h, dhk = pk.h - pi.h, dsj = pj.hs - pi.hs, dsk = pk.hs - pi.hs;
+  FacePlane p;
+  p.X0 = pi.X, p.Y0 = pi.Y, p.h0 = pi.h, p.hs0 = pi.hs;
+  p.hgx = (dhj * D2y - dhk * D1y) * inv;
+  p.hgy = (D1x * dhk - D2x * dhj) * inv;
+  p.sgx = (dsj * D2y - dsk * D1y) * inv;
+  p.sgy = (D1x * dsk - D2x * dsj) * inv;
+  return p;
+}
+
 void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, std::vector<RaySegment>& out);
 
 // The segment for one pixel from the entry and exit values h, hs (see ProjectedNode).
@@ -119,8 +150,7 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
   A[3] = dx[3] * (Y[0] - Y[1]) - dy[3] * (X[0] - X[1]);
   struct Face {
     unsigned mask, want;
-    int i, j, kk, ejk, eik, eij;
-    double invA;
+    FacePlane plane;
   };
   Face front[3], back[3];
   int nf = 0, nb = 0;
@@ -131,9 +161,7 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
     Face face;
     face.mask = (1u << fe[0]) | (1u << fe[1]) | (1u << fe[2]);
     face.want = A[fc] > 0 ? (1u << fe[0]) | (1u << fe[2]) : (1u << fe[1]);
-    face.i = fv[0], face.j = fv[1], face.kk = fv[2];
-    face.ejk = fe[0], face.eik = fe[1], face.eij = fe[2];
-    face.invA = 1.0 / double(A[fc]);
+    face.plane = makeFacePlane<Int>(*P[fv[0]], *P[fv[1]], *P[fv[2]]);
     bool isFront = kFaceSign[fc] * sigma * (A[fc] > 0 ? 1 : -1) > 0;
     if (isFront) {
       if (nf < 3) front[nf++] = face;
@@ -142,11 +170,6 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
     }
   }
   if (nf == 0 || nb == 0) return;
-  const double h[4] = {P[0]->h, P[1]->h, P[2]->h, P[3]->h};
-  const double hs[4] = {P[0]->hs, P[1]->hs, P[2]->hs, P[3]->hs};
-  auto value = [&](const Face& fc, const Int* E, const double* v) {
-    return (double(E[fc.ejk]) * v[fc.i] - double(E[fc.eik]) * v[fc.j] + double(E[fc.eij]) * v[fc.kk]) * fc.invA;
-  };
   // Along a row each edge bit (E + tie > 0) flips at most once, at a
   // breakpoint found by exact integer division; between breakpoints the bits,
   // and so the front and back faces, are constant. Only the pixels inside the
@@ -181,13 +204,12 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
             break;
           }
       if (fi >= 0 && bi >= 0) {
-        const Face& F = front[fi];
-        const Face& B = back[bi];
-        Int E[6];
-        for (int e = 0; e < 6; ++e) E[e] = Erow[e] + Int(k) * sx[e];
+        const FacePlane& F = front[fi].plane;
+        const FacePlane& B = back[bi].plane;
+        const double fh = F.rowH(y), fs = F.rowHs(y), bh = B.rowH(y), bs = B.rowHs(y);
         for (int x = x0 + k; x < x0 + next; ++x) {
-          emitSegment(f, x, y, value(F, E, h), value(F, E, hs), value(B, E, h), value(B, E, hs), sink, kc);
-          for (int e = 0; e < 6; ++e) E[e] += sx[e];
+          const double rf = F.dx(x), rb = B.dx(x);
+          emitSegment(f, x, y, fh + F.hgx * rf, fs + F.sgx * rf, bh + B.hgx * rb, bs + B.sgx * rb, sink, kc);
         }
       }
       for (int e = 0; e < 6; ++e)
