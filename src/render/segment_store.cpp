@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cstring>
+#include <stdexcept>
+#include <string>
 
 namespace tetvr::render {
 
@@ -10,105 +12,45 @@ SegmentStore::SegmentStore(size_t pixels, float opaque) : m_heads(pixels), m_opa
 }
 
 void SegmentStore::grow(Head& h) {
-  const uint8_t cls = uint8_t(h.capLog2 + 1);
-  const uint32_t cap = 1u << (cls - 1), oldCap = h.capLog2 ? 1u << (h.capLog2 - 1) : 0u;
+  const uint32_t oldCap = h.cap, cap = oldCap ? 2 * oldCap : 1;
+  if (cap > kMaxRuns) throw std::runtime_error("more than " + std::to_string(kMaxRuns) + " unmerged runs on one pixel");
+  const int cls = __builtin_ctz(cap);
   uint32_t off;
   if (!m_free[cls].empty()) {
     off = m_free[cls].back();
     m_free[cls].pop_back();
   } else {
+    if (m_pool.size() + size_t(cap) * kFloatsPerRun > UINT32_MAX)
+      throw std::runtime_error("segment store: more than 2^32 floats of unmerged runs on one rank");
     off = uint32_t(m_pool.size());
     m_pool.resize(m_pool.size() + size_t(cap) * kFloatsPerRun);
   }
   if (h.count) {
     const float* src = m_pool.data() + h.offset;
     float* dst = m_pool.data() + off;
-    std::memcpy(dst, src, sizeof(float) * h.count);                              // zin
-    std::memcpy(dst + cap, src + oldCap, sizeof(float) * h.count);               // zout
-    std::memcpy(dst + 2 * cap, src + 2 * oldCap, sizeof(float) * 4 * h.count);   // rgba
+    std::memcpy(dst, src, sizeof(float) * h.count);                             // zin
+    std::memcpy(dst + cap, src + oldCap, sizeof(float) * h.count);              // zout
+    std::memcpy(dst + 2 * cap, src + 2 * oldCap, sizeof(float) * 4 * h.count);  // rgba
   }
-  if (h.capLog2) m_free[h.capLog2].push_back(h.offset);
+  if (oldCap) m_free[__builtin_ctz(oldCap)].push_back(h.offset);
   h.offset = off;
-  h.capLog2 = cls;
+  h.cap = uint16_t(cap);
 }
 
-void SegmentStore::insert(uint32_t local, float zin, float zout, float r, float g, float b, float a) {
-  Head& h = m_heads[local];
-  ++m_counters.received;
-  if (zin >= h.cutoff) {
-    ++m_counters.dropped;
-    return;
-  }
-  Block k = block(h);
-  const int n = h.count;
-  // The run this segment continues (it ends where the segment starts) and the
-  // run that continues it (it starts where the segment ends): one pass over
-  // the pixel's depths, no early exit.
-  int pred = -1, succ = -1;
-  for (int j = 0; j < n; ++j) {
-    pred = k.zout[j] == zin ? j : pred;
-    succ = k.zin[j] == zout ? j : succ;
-  }
-  int target;
-  if (pred >= 0) {
-    float* c = k.rgba + 4 * pred;
-    overInto(c, r, g, b, a);
-    k.zout[pred] = zout;
-    ++m_counters.merges;
-    target = pred;
-    if (succ >= 0 && succ != pred) {  // the segment bridges two runs
-      const float* q = k.rgba + 4 * succ;
-      overInto(c, q[0], q[1], q[2], q[3]);
-      k.zout[pred] = k.zout[succ];
-      ++m_counters.merges;
-      // Remove succ: the last run moves into its place.
-      const int last = n - 1;
-      if (pred == last) target = succ;
-      k.move(last, succ);
+void SegmentStore::cut(Head& h, Block k, int target) {
+  // An opaque run hides every run that starts at or behind its exit.
+  h.cutoff = k.zout[target];
+  int j = 0;
+  while (j < h.count) {
+    if (k.zin[j] >= h.cutoff) {
+      k.move(h.count - 1, j);
       --h.count;
       --m_counters.runs;
-    }
-  } else if (succ >= 0) {
-    // The segment lies in front of run succ: succ = segment over succ.
-    float* c = k.rgba + 4 * succ;
-    float t = 1.0f - a;
-    c[0] = r + t * c[0];
-    c[1] = g + t * c[1];
-    c[2] = b + t * c[2];
-    c[3] = a + t * c[3];
-    k.zin[succ] = zin;
-    ++m_counters.merges;
-    target = succ;
-  } else {
-    if (h.count + 1u > (h.capLog2 ? (1u << (h.capLog2 - 1)) : 0u)) {
-      grow(h);
-      k = block(h);
-    }
-    k.zin[n] = zin;
-    k.zout[n] = zout;
-    float* c = k.rgba + 4 * n;
-    c[0] = r, c[1] = g, c[2] = b, c[3] = a;
-    ++h.count;
-    ++m_counters.runs;
-    m_counters.peakRuns = std::max(m_counters.peakRuns, m_counters.runs);
-    target = n;
-  }
-  if (k.rgba[4 * target + 3] >= m_opaque && k.zout[target] < h.cutoff) {
-    // An opaque run hides every run that starts at or behind its exit.
-    h.cutoff = k.zout[target];
-    int j = 0;
-    while (j < h.count) {
-      if (k.zin[j] >= h.cutoff) {
-        k.move(h.count - 1, j);
-        --h.count;
-        --m_counters.runs;
-        ++m_counters.dropped;
-      } else {
-        ++j;
-      }
+      ++m_counters.dropped;
+    } else {
+      ++j;
     }
   }
-  if (h.count == 0xffff) throw std::runtime_error("more than 65535 unmerged runs on one pixel");
 }
 
 void SegmentStore::composite(uint32_t local, float out[4]) {

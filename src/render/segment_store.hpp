@@ -29,8 +29,8 @@ class SegmentStore {
   // `opaque`: a run with alpha >= opaque hides what lies behind it (1 disables).
   SegmentStore(size_t pixels, float opaque);
   void insert(uint32_t local, const RaySegment& s) { insert(local, s.zin, s.zout, s.r, s.g, s.b, s.a); }
-  // Merges the segment into pixel `local`'s runs.
-  void insert(uint32_t local, float zin, float zout, float r, float g, float b, float a);
+  // Merges the segment into pixel `local`'s runs (inline: the hot path).
+  inline void insert(uint32_t local, float zin, float zout, float r, float g, float b, float a);
   // Composites pixel `local` front to back into premultiplied RGBA (sorts its runs).
   void composite(uint32_t local, float out[4]);
   size_t runCount(uint32_t local) const { return m_heads[local].count; }
@@ -40,12 +40,12 @@ class SegmentStore {
 
  private:
   struct Head {
-    uint32_t offset = 0;
-    uint16_t count = 0;
-    uint8_t capLog2 = 0;  // capacity 2^capLog2 - 1 ... 0 means no block
-    uint8_t pad = 0;
+    uint32_t offset = 0;     // the pixel's block in the pool
+    uint16_t count = 0;      // runs held
+    uint16_t cap = 0;        // block capacity: 0 or a power of two up to kMaxRuns
     float cutoff = 3.0e38f;  // anything starting at or behind this depth is hidden
   };
+  static constexpr uint32_t kMaxRuns = 32768;
   // A pixel's block of capacity cap in the pool: zin[cap], zout[cap], then
   // premultiplied rgba[cap][4] (the depths the scan reads lie together).
   static constexpr size_t kFloatsPerRun = 6;
@@ -61,14 +61,15 @@ class SegmentStore {
     }
   };
   Block block(const Head& h) {
-    const size_t cap = h.capLog2 ? size_t(1) << (h.capLog2 - 1) : 0;
     float* z = m_pool.data() + h.offset;
-    return {z, z + cap, z + 2 * cap};
+    return {z, z + h.cap, z + 2 * size_t(h.cap)};
   }
   void grow(Head& h);
+  // Run `target` just became opaque: drop every run starting behind it.
+  void cut(Head& h, Block k, int target);
   std::vector<Head> m_heads;
   std::vector<float> m_pool;
-  std::vector<uint32_t> m_free[24];
+  std::vector<uint32_t> m_free[17];  // free blocks by log2 capacity
   float m_opaque;
   MergeCounters m_counters;
 };
@@ -80,6 +81,69 @@ inline void overInto(float* front, float r, float g, float b, float a) {
   front[1] += t * g;
   front[2] += t * b;
   front[3] += t * a;
+}
+
+inline void SegmentStore::insert(uint32_t local, float zin, float zout, float r, float g, float b, float a) {
+  Head& h = m_heads[local];
+  ++m_counters.received;
+  if (zin >= h.cutoff) {
+    ++m_counters.dropped;
+    return;
+  }
+  Block k = block(h);
+  const int n = h.count;
+  // The run this segment continues (it ends where the segment starts) and the
+  // run that continues it (it starts where the segment ends): one pass over
+  // the pixel's depths, no early exit.
+  int pred = -1, succ = -1;
+  for (int j = 0; j < n; ++j) {
+    pred = k.zout[j] == zin ? j : pred;
+    succ = k.zin[j] == zout ? j : succ;
+  }
+  int target;
+  if (pred >= 0) {
+    float* c = k.rgba + 4 * pred;
+    overInto(c, r, g, b, a);
+    k.zout[pred] = zout;
+    ++m_counters.merges;
+    target = pred;
+    if (succ >= 0 && succ != pred) {  // the segment bridges two runs
+      const float* q = k.rgba + 4 * succ;
+      overInto(c, q[0], q[1], q[2], q[3]);
+      k.zout[pred] = k.zout[succ];
+      ++m_counters.merges;
+      // Remove succ: the last run moves into its place.
+      const int last = n - 1;
+      if (pred == last) target = succ;
+      k.move(last, succ);
+      --h.count;
+      --m_counters.runs;
+    }
+  } else if (succ >= 0) {
+    // The segment lies in front of run succ: succ = segment over succ.
+    float* c = k.rgba + 4 * succ;
+    const float t = 1.0f - a;
+    c[0] = r + t * c[0];
+    c[1] = g + t * c[1];
+    c[2] = b + t * c[2];
+    c[3] = a + t * c[3];
+    k.zin[succ] = zin;
+    ++m_counters.merges;
+    target = succ;
+  } else {
+    if (n == h.cap) {
+      grow(h);
+      k = block(h);
+    }
+    k.zin[n] = zin;
+    k.zout[n] = zout;
+    float* c = k.rgba + 4 * n;
+    c[0] = r, c[1] = g, c[2] = b, c[3] = a;
+    ++h.count;
+    if (++m_counters.runs > m_counters.peakRuns) m_counters.peakRuns = m_counters.runs;
+    target = n;
+  }
+  if (k.rgba[4 * target + 3] >= m_opaque && k.zout[target] < h.cutoff) cut(h, k, target);
 }
 
 }  // namespace tetvr::render
