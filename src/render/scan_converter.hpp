@@ -177,44 +177,45 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
   const int n = x1 - x0 + 1;
   for (int y = y0; y <= y1; ++y) {
     unsigned bits = 0;
-    int brk[6];
+    int brk[6], flips[6], m = 0;  // the edges that flip on this row, by breakpoint
     for (int e = 0; e < 6; ++e) {
       const Int c = Erow[e] + tie[e];  // bit at x0 + k is c + k sx > 0
       const bool b0 = c > 0;
       bits |= unsigned(b0) << e;
-      brk[e] = n;
       if (b0 == (c + Int(n - 1) * sx[e] > 0)) continue;  // no flip on this row
       brk[e] = int(sx[e] > 0 ? floorDiv<Int>(-c, sx[e]) + 1 : ceilDiv<Int>(c, -sx[e]));
+      int t = m++;
+      for (; t > 0 && brk[flips[t - 1]] > brk[e]; --t) flips[t] = flips[t - 1];
+      flips[t] = e;
     }
     int k = 0;
-    while (k < n) {
-      int next = n;
-      for (int e = 0; e < 6; ++e)
-        if (brk[e] > k && brk[e] < next) next = brk[e];
-      int fi = -1, bi = -1;
-      for (int q = 0; q < nf; ++q)
-        if ((bits & front[q].mask) == front[q].want) {
-          fi = q;
-          break;
-        }
-      if (fi >= 0)
-        for (int q = 0; q < nb; ++q)
-          if ((bits & back[q].mask) == back[q].want) {
-            bi = q;
+    for (int t = 0; t <= m; ++t) {
+      const int next = t < m ? brk[flips[t]] : n;
+      if (next > k) {
+        int fi = -1, bi = -1;
+        for (int q = 0; q < nf; ++q)
+          if ((bits & front[q].mask) == front[q].want) {
+            fi = q;
             break;
           }
-      if (fi >= 0 && bi >= 0) {
-        const FacePlane& F = front[fi].plane;
-        const FacePlane& B = back[bi].plane;
-        const double fh = F.rowH(y), fs = F.rowHs(y), bh = B.rowH(y), bs = B.rowHs(y);
-        for (int x = x0 + k; x < x0 + next; ++x) {
-          const double rf = F.dx(x), rb = B.dx(x);
-          emitSegment(f, x, y, fh + F.hgx * rf, fs + F.sgx * rf, bh + B.hgx * rb, bs + B.sgx * rb, sink, kc);
+        if (fi >= 0)
+          for (int q = 0; q < nb; ++q)
+            if ((bits & back[q].mask) == back[q].want) {
+              bi = q;
+              break;
+            }
+        if (fi >= 0 && bi >= 0) {
+          const FacePlane& F = front[fi].plane;
+          const FacePlane& B = back[bi].plane;
+          const double fh = F.rowH(y), fs = F.rowHs(y), bh = B.rowH(y), bs = B.rowHs(y);
+          for (int x = x0 + k; x < x0 + next; ++x) {
+            const double rf = F.dx(x), rb = B.dx(x);
+            emitSegment(f, x, y, fh + F.hgx * rf, fs + F.sgx * rf, bh + B.hgx * rb, bs + B.sgx * rb, sink, kc);
+          }
         }
+        k = next;
       }
-      for (int e = 0; e < 6; ++e)
-        if (brk[e] == next) bits ^= 1u << e;
-      k = next;
+      if (t < m) bits ^= 1u << flips[t];
     }
     for (int e = 0; e < 6; ++e) Erow[e] += sy[e];
   }
