@@ -30,7 +30,7 @@ class SegmentStore {
   SegmentStore(size_t pixels, float opaque);
   void insert(uint32_t local, const RaySegment& s) { insert(local, s.zin, s.zout, s.r, s.g, s.b, s.a); }
   // Merges the segment into pixel `local`'s runs (inline: the hot path).
-  inline void insert(uint32_t local, float zin, float zout, float r, float g, float b, float a);
+  [[gnu::always_inline]] inline void insert(uint32_t local, float zin, float zout, float r, float g, float b, float a);
   // Composites pixel `local` front to back into premultiplied RGBA (sorts its runs).
   void composite(uint32_t local, float out[4]);
   size_t runCount(uint32_t local) const { return m_heads[local].count; }
@@ -83,7 +83,7 @@ inline void overInto(float* front, float r, float g, float b, float a) {
   front[3] += t * a;
 }
 
-inline void SegmentStore::insert(uint32_t local, float zin, float zout, float r, float g, float b, float a) {
+[[gnu::always_inline]] inline void SegmentStore::insert(uint32_t local, float zin, float zout, float r, float g, float b, float a) {
   Head& h = m_heads[local];
   ++m_counters.received;
   if (zin >= h.cutoff) {

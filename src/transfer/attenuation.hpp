@@ -44,6 +44,22 @@ inline double smallA(double m) {
   for (int n = N; n >= 1; --n) A = m * (1.0 / n) * (1.0 - A);
   return A;
 }
+// The same two for the thinnest segments (N = 4 and 6), by Estrin's scheme:
+// fewer operations and shorter dependency chains than Horner's.
+inline double smallP4(double a, double b) {
+  const auto& c = kSmall.c;
+  const double a2 = a * a, b2 = b * b, ab = a * b;
+  const double L = c[1][0] * a + c[0][1] * b;
+  const double Q = c[2][0] * a2 + c[1][1] * ab + c[0][2] * b2;
+  const double U = (c[3][0] * a + c[2][1] * b) + (c[4][0] * a2 + c[3][1] * ab + c[2][2] * b2);
+  const double V = (c[1][2] * a + c[0][3] * b) + (c[1][3] * ab + c[0][4] * b2);
+  return (L + Q) + (a2 * U + b2 * V);
+}
+inline double smallA6(double m) {
+  const double m2 = m * m;
+  const double e0 = 1 - m * 0.5, e1 = 1.0 / 6 - m * (1.0 / 24), e2 = 1.0 / 120 - m * (1.0 / 720);
+  return m * (e0 + m2 * (e1 + m2 * e2));
+}
 Attenuation attenuationThick(double a, double b);
 }  // namespace detail
 
@@ -54,7 +70,7 @@ inline Attenuation attenuation(double a, double b) {
   if (b < 0) b = 0;
   const double mx = a > b ? a : b, m = 0.5 * (a + b);
   if (mx <= 0.006) {
-    double P = detail::smallP<4>(a, b), A = detail::smallA<6>(m);
+    double P = detail::smallP4(a, b), A = detail::smallA6(m);
     return {P, A - P, A};
   }
   if (mx <= 0.032) {
