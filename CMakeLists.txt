@@ -11,10 +11,6 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
-# Watertightness rests on the cells that share a face computing its depths
-# with the same floating-point operations: no fused multiply-adds.
-add_compile_options(-ffp-contract=off)
-
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TetvrWarnings)
 include(TetvrSanitizers)
