@@ -30,6 +30,7 @@ struct Renderer::Impl {
   std::vector<view::ProjectedNode> proj;
   std::vector<uint8_t> behind;
   std::unique_ptr<comm::SegmentExchange> exchange;
+  int exchangeDepth = 0;
   // Set for the duration of a frame, for the exchange's delivery callback.
   render::SegmentStore* store = nullptr;
   const render::ImagePartition* part = nullptr;
@@ -58,6 +59,7 @@ Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicato
     comm::ExchangeOptions eo;
     // Fewer, larger messages for few ranks; smaller ones for many (section 6).
     eo.depth = options.bufferDepth > 0 ? options.bufferDepth : std::clamp(4000 / comm->size(), 64, 4000);
+    m.exchangeDepth = eo.depth;
     eo.buffers = options.buffers;
     eo.debugDelayUs = options.debugDelayUs;
     m.exchange = std::make_unique<comm::SegmentExchange>(*m.comm, eo, [&m](const RaySegment* s, size_t n) {
@@ -136,16 +138,23 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   tl.to(Component::Misc);
   const auto order = m.tree.viewOrder(vt.eye(), vt.forward(), vt.parallel());
   const uint32_t block = uint32_t(m.options.pollInterval);
+  // Poll every --poll-interval cells, or sooner once the batch holds half a
+  // send buffer: large cells (high resolutions) make many segments each, and
+  // the exchange must progress at the rate buffers fill, not cells pass.
+  const size_t batchLimit = ex ? size_t(std::max(64, m.exchangeDepth / 2)) : 4096;
   for (int r : order) {
     const auto& reg = m.tree.regions[size_t(r)];
     if (!vt.mayBeVisible(reg.cellBounds)) {
       ++st.culledRegions;
       continue;
     }
-    for (uint32_t c = reg.begin; c < reg.end; c += block) {
+    for (uint32_t c = reg.begin; c < reg.end;) {
       tl.to(Component::Scvt);
       const uint32_t e = std::min(reg.end, c + block);
-      for (uint32_t k = c; k < e; ++k) render::scanConvertCell(fc, m.mesh.cells[k], sink, sc, scratch);
+      while (c < e) {
+        render::scanConvertCell(fc, m.mesh.cells[c++], sink, sc, scratch);
+        if (batch.size() >= batchLimit) break;
+      }
       flushBatch();
     }
     tl.to(Component::Misc);
