@@ -9,6 +9,9 @@
 // meshes) simply composite in order.
 #pragma once
 #include <cstdint>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <utility>
 #include <vector>
 
@@ -96,7 +99,19 @@ inline void overInto(float* front, float r, float g, float b, float a) {
   // run that continues it (it starts where the segment ends): one pass over
   // the pixel's depths, no early exit.
   int pred = -1, succ = -1;
-  for (int j = 0; j < n; ++j) {
+  int j = 0;
+#if defined(__SSE2__)
+  // Four depths per compare: long lists (many runs waiting for other ranks'
+  // segments) stay cheap to search.
+  const __m128 vin = _mm_set1_ps(zin), vout = _mm_set1_ps(zout);
+  for (; j + 4 <= n; j += 4) {
+    const int mp = _mm_movemask_ps(_mm_cmpeq_ps(_mm_loadu_ps(k.zout + j), vin));
+    const int ms = _mm_movemask_ps(_mm_cmpeq_ps(_mm_loadu_ps(k.zin + j), vout));
+    if (mp) pred = j + 31 - __builtin_clz(unsigned(mp));
+    if (ms) succ = j + 31 - __builtin_clz(unsigned(ms));
+  }
+#endif
+  for (; j < n; ++j) {
     pred = k.zout[j] == zin ? j : pred;
     succ = k.zin[j] == zout ? j : succ;
   }
