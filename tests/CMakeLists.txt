@@ -42,7 +42,7 @@ foreach(np 4 8)
   set_tests_properties(mpi.stress.np${np} PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2)
 endforeach()
 # Bad settings: a clear error on rank 0 and a clean exit of every rank.
-foreach(bad "--buffer-depth;0;buffer-depth" "--regions;0;regions" "--interleave;diagonal;interleave" "--poll-interval;0;poll-interval")
+foreach(bad "--buffer-depth;0;buffer-depth" "--regions;0;regions" "--interleave;diagonal;interleave" "--poll-interval;0;poll-interval" "--sync-interval;-1;sync-interval")
   list(GET bad 0 opt)
   list(GET bad 1 val)
   list(GET bad 2 name)

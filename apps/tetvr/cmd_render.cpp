@@ -80,7 +80,7 @@ void addRender(CLI::App& app) {
     std::string interleave = "scanline";
     double zoom = 1.0, early = 0.999999, debugDelay = 0;
     bool parallel = false, mergePoints = false, tfRescale = false, table = true;
-    int regions = 64, depth = -1, buffers = 2, poll = 16, orbit = 0;
+    int regions = 64, depth = -1, buffers = 2, poll = 16, sync = 1000, orbit = 0;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("mesh", o->mesh, "Mesh file (.vtk, .vtu, .off)")->required();
@@ -102,6 +102,9 @@ void addRender(CLI::App& app) {
   cmd->add_option("--buffer-depth", o->depth, "Segments per message buffer (default: 4000 / P, within [64, 4000])");
   cmd->add_option("--buffers", o->buffers, "Message buffers per destination")->capture_default_str();
   cmd->add_option("--poll-interval", o->poll, "Cells scan-converted between polls for arrived buffers")->capture_default_str();
+  cmd->add_option("--sync-interval", o->sync,
+                  "Cells per rank between checkpoints that keep the ranks in step (0: none)")
+      ->capture_default_str();
   cmd->add_option("--early-termination", o->early,
                   "Opacity at which a run hides what lies behind it (1 disables; max error 1 - value)")
       ->capture_default_str();
@@ -117,6 +120,7 @@ void addRender(CLI::App& app) {
     if (o->depth != -1 && o->depth < 1) throw InputError("--buffer-depth must be at least 1");
     if (o->buffers < 1) throw InputError("--buffers must be at least 1");
     if (o->poll < 1) throw InputError("--poll-interval must be at least 1");
+    if (o->sync < 0) throw InputError("--sync-interval must not be negative");
     if (o->orbit < 0) throw InputError("--orbit must not be negative");
     auto views = splitList(o->view);
     if (o->camera.empty())
@@ -139,7 +143,7 @@ void addRender(CLI::App& app) {
     RenderOptions ropt;
     ropt.width = W, ropt.height = H, ropt.regions = o->regions, ropt.earlyTermination = o->early;
     ropt.interleave = o->interleave, ropt.bufferDepth = o->depth > 0 ? o->depth : 0, ropt.buffers = o->buffers;
-    ropt.pollInterval = o->poll, ropt.debugDelayUs = o->debugDelay;
+    ropt.pollInterval = o->poll, ropt.syncInterval = o->sync, ropt.debugDelayUs = o->debugDelay;
     double tSetup = comm.wtime();
     Renderer renderer(std::move(local), ropt, &comm);
     tSetup = comm.wtime() - tSetup;
@@ -224,7 +228,7 @@ void addRender(CLI::App& app) {
       j["inverted_cells"] = rep.inverted;
       j["merged_points"] = rep.mergedPoints;
       j["settings"] = {{"image", {W, H}}, {"regions", o->regions}, {"interleave", o->interleave},
-                       {"buffer_depth", o->depth > 0 ? o->depth : std::clamp(4000 / comm.size(), 64, 4000)}, {"buffers", o->buffers}, {"poll_interval", o->poll},
+                       {"buffer_depth", o->depth > 0 ? o->depth : std::clamp(4000 / comm.size(), 64, 4000)}, {"buffers", o->buffers}, {"poll_interval", o->poll}, {"sync_interval", o->sync},
                        {"early_termination", o->early}};
       j["machine"] = {{"ranks", comm.size()}, {"hosts", hosts}, {"host", host}, {"mpi", comm::mpiLibraryVersion()},
                       {"cpu", cpuModel()}};

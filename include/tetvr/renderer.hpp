@@ -28,6 +28,7 @@ struct RenderOptions {
   int bufferDepth = 0;                // segments per message buffer; 0: auto, 4000 / P in [64, 4000]
   int buffers = 2;                    // buffers per destination
   int pollInterval = 16;              // cells between polls for arrived buffers
+  int syncInterval = 1000;            // cells per rank between checkpoints (0: none)
   double debugDelayUs = 0;            // tests only: random delays in sends and receives
 };
 

@@ -132,6 +132,22 @@ size_t SegmentExchange::pollAs(bool chargePoll) {
   return total;
 }
 
+void SegmentExchange::checkpoint() {
+  Impl& m = *m_impl;
+  stats::Scoped sync(m.tl, stats::Component::SyncWait);
+  MPI_Request barrier = MPI_REQUEST_NULL;
+  checkMpi(MPI_Ibarrier(MPI_COMM_WORLD, &barrier), "MPI_Ibarrier");
+  m.backoff.reset();
+  while (true) {
+    const bool progressed = pollAs(false) > 0;
+    int done = 0;
+    checkMpi(MPI_Test(&barrier, &done, MPI_STATUS_IGNORE), "MPI_Test");
+    if (done) break;
+    if (progressed) m.backoff.reset();
+    else m.backoff.idle();
+  }
+}
+
 void SegmentExchange::sendCurrent(int dest) {
   Impl& m = *m_impl;
   Out& o = m_out[size_t(dest)];

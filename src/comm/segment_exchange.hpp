@@ -65,6 +65,10 @@ class SegmentExchange {
   size_t poll() { return pollAs(true); }
   // No cells left: flush, merge until the whole exchange is complete.
   void finish();
+  // Every rank calls this at the same points of a frame: it merges what
+  // arrives until all ranks have reached the point (a non-blocking barrier),
+  // which bounds how far the ranks drift apart.
+  void checkpoint();
   const ExchangeCounters& counters() const { return m_counters; }
 
  private:

@@ -50,6 +50,7 @@ Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicato
   if (options.bufferDepth < 0) throw InputError("--buffer-depth must be at least 1");
   if (options.buffers < 1) throw InputError("--buffers must be at least 1");
   if (options.pollInterval < 1) throw InputError("--poll-interval must be at least 1");
+  if (options.syncInterval < 0) throw InputError("--sync-interval must not be negative");
   if (!(options.earlyTermination > 0 && options.earlyTermination <= 1))
     throw InputError("--early-termination must lie in (0, 1]");
   m.interleave = render::parseInterleave(options.interleave);
@@ -148,14 +149,25 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
       ++st.culledRegions;
       continue;
     }
-    for (uint32_t c = reg.begin; c < reg.end;) {
-      tl.to(Component::Scvt);
-      const uint32_t e = std::min(reg.end, c + block);
-      while (c < e) {
-        render::scanConvertCell(fc, m.mesh.cells[c++], sink, sc, scratch);
-        if (batch.size() >= batchLimit) break;
+    // Checkpoints at S evenly spaced points of the region's cells, S from
+    // the region's global size, so every rank calls the same number.
+    const int S = ex && m.options.syncInterval > 0
+                      ? int(std::max<double>(1, std::round(reg.globalCells / (double(P) * m.options.syncInterval))))
+                      : 0;
+    const uint32_t count = reg.end - reg.begin;
+    for (int j = 1; j <= std::max(S, 1); ++j) {
+      uint32_t c = reg.begin + (S ? uint32_t(uint64_t(count) * uint64_t(j - 1) / uint64_t(S)) : 0);
+      const uint32_t stop = S ? reg.begin + uint32_t(uint64_t(count) * uint64_t(j) / uint64_t(S)) : reg.end;
+      while (c < stop) {
+        tl.to(Component::Scvt);
+        const uint32_t e = std::min(stop, c + block);
+        while (c < e) {
+          render::scanConvertCell(fc, m.mesh.cells[c++], sink, sc, scratch);
+          if (batch.size() >= batchLimit) break;
+        }
+        flushBatch();
       }
-      flushBatch();
+      if (S) ex->checkpoint();
     }
     tl.to(Component::Misc);
   }

@@ -29,6 +29,7 @@ struct Settings {
   const char* interleave;
   int depth, poll, regions;
   double delayUs;
+  int sync = 1000;  // cells per rank between checkpoints (0: none)
 };
 
 struct Scene {
@@ -78,10 +79,10 @@ int main(int argc, char** argv) {
     }
     std::vector<Settings> settings;
     if (!stress) {
-      settings = {{"scanline", 400, 4, 64, 0}, {"pixel", 1, 1, 7, 0},   {"scanline", 25, 64, 1, 0},
-                  {"pixel", 400, 64, 64, 0},   {"scanline", 1, 4, 7, 0}, {"pixel", 25, 1, 1, 0}};
+      settings = {{"scanline", 400, 4, 64, 0, 0}, {"pixel", 1, 1, 7, 0, 1},   {"scanline", 25, 64, 1, 0, 7},
+                  {"pixel", 400, 64, 64, 0},      {"scanline", 1, 4, 7, 0, 0}, {"pixel", 25, 1, 1, 0, 3}};
     } else {
-      settings = {{"scanline", 1, 1, 64, 30}, {"pixel", 1, 4, 7, 30}, {"scanline", 3, 64, 64, 100}};
+      settings = {{"scanline", 1, 1, 64, 30, 1}, {"pixel", 1, 4, 7, 30, 0}, {"scanline", 3, 64, 64, 100, 5}};
     }
     for (auto& sc : scenes) {
       // Rank 0 holds the whole mesh (for the serial reference); every rank gets its share.
@@ -97,6 +98,7 @@ int main(int argc, char** argv) {
         o.interleave = st.interleave;
         o.bufferDepth = st.depth;
         o.pollInterval = st.poll;
+        o.syncInterval = st.sync;
         o.debugDelayUs = st.delayUs;
         o.earlyTermination = 1.0;
         Renderer dr(local, o, &comm);
