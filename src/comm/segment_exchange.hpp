@@ -70,6 +70,7 @@ class SegmentExchange {
   // which bounds how far the ranks drift apart.
   void checkpoint();
   const ExchangeCounters& counters() const { return m_counters; }
+  int depth() const { return m_depth; }
 
  private:
   struct Out {

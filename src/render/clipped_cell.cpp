@@ -198,9 +198,8 @@ void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, 
   ScanCounters dummy;
   auto faceValues = [&](const Face& F, int x, int y, double& hv, double& hsv) {
     if (F.kind == Interp::Bary) {
-      const double r = F.bary.dx(x);
-      hv = F.bary.rowH(y) + F.bary.hgx * r;
-      hsv = F.bary.rowHs(y) + F.bary.sgx * r;
+      hv = F.bary.h(x, y);
+      hsv = F.bary.hs(x, y);
       return;
     }
     double a = vt.rayA(x), b = vt.rayB(y), d;

@@ -30,7 +30,6 @@ struct Renderer::Impl {
   std::vector<view::ProjectedNode> proj;
   std::vector<uint8_t> behind;
   std::unique_ptr<comm::SegmentExchange> exchange;
-  int exchangeDepth = 0;
   // Set for the duration of a frame, for the exchange's delivery callback.
   render::SegmentStore* store = nullptr;
   const render::ImagePartition* part = nullptr;
@@ -60,7 +59,6 @@ Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicato
     comm::ExchangeOptions eo;
     // Fewer, larger messages for few ranks; smaller ones for many (section 6).
     eo.depth = options.bufferDepth > 0 ? options.bufferDepth : std::clamp(4000 / comm->size(), 64, 4000);
-    m.exchangeDepth = eo.depth;
     eo.buffers = options.buffers;
     eo.debugDelayUs = options.debugDelayUs;
     m.exchange = std::make_unique<comm::SegmentExchange>(*m.comm, eo, [&m](const RaySegment* s, size_t n) {
@@ -142,7 +140,7 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   // Poll every --poll-interval cells, or sooner once the batch holds half a
   // send buffer: large cells (high resolutions) make many segments each, and
   // the exchange must progress at the rate buffers fill, not cells pass.
-  const size_t batchLimit = ex ? size_t(std::max(64, m.exchangeDepth / 2)) : 4096;
+  const size_t batchLimit = ex ? size_t(std::max(64, ex->depth() / 2)) : 4096;
   for (int r : order) {
     const auto& reg = m.tree.regions[size_t(r)];
     if (!vt.mayBeVisible(reg.cellBounds)) {
@@ -154,10 +152,10 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
     const int S = ex && m.options.syncInterval > 0
                       ? int(std::max<double>(1, std::round(reg.globalCells / (double(P) * m.options.syncInterval))))
                       : 0;
-    const uint32_t count = reg.end - reg.begin;
-    for (int j = 1; j <= std::max(S, 1); ++j) {
-      uint32_t c = reg.begin + (S ? uint32_t(uint64_t(count) * uint64_t(j - 1) / uint64_t(S)) : 0);
-      const uint32_t stop = S ? reg.begin + uint32_t(uint64_t(count) * uint64_t(j) / uint64_t(S)) : reg.end;
+    const uint64_t count = reg.end - reg.begin, parts = uint64_t(std::max(S, 1));
+    for (uint64_t j = 1; j <= parts; ++j) {
+      uint32_t c = reg.begin + uint32_t(count * (j - 1) / parts);
+      const uint32_t stop = reg.begin + uint32_t(count * j / parts);
       while (c < stop) {
         tl.to(Component::Scvt);
         const uint32_t e = std::min(stop, c + block);

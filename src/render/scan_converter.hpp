@@ -79,12 +79,16 @@ inline Int ceilDiv(Int a, Int b) {
 // inputs (the determinant is an exact integer) and evaluate it the same way,
 // so their depths there agree bit for bit and their segments merge exactly.
 struct FacePlane {
+  static constexpr int64_t kOne = int64_t(1) << view::kFixedShift;
   int64_t X0, Y0;
   double h0, hs0, hgx, hgy, sgx, sgy;
-  // The row parts at pixel row y, then the value at column x.
-  double rowH(int y) const { return h0 + hgy * double(int64_t(y) * (int64_t(1) << view::kFixedShift) - Y0); }
-  double rowHs(int y) const { return hs0 + sgy * double(int64_t(y) * (int64_t(1) << view::kFixedShift) - Y0); }
-  double dx(int x) const { return double(int64_t(x) * (int64_t(1) << view::kFixedShift) - X0); }
+  // The row parts at pixel row y, then the value at column x: h(x, y) is
+  // rowH(y) + hgx * dx(x), and the scan converter hoists rowH out of the row.
+  double rowH(int y) const { return h0 + hgy * double(int64_t(y) * kOne - Y0); }
+  double rowHs(int y) const { return hs0 + sgy * double(int64_t(y) * kOne - Y0); }
+  double dx(int x) const { return double(int64_t(x) * kOne - X0); }
+  double h(int x, int y) const { return rowH(y) + hgx * dx(x); }
+  double hs(int x, int y) const { return rowHs(y) + sgx * dx(x); }
 };
 
 template <class Int>

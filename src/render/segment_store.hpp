@@ -8,6 +8,7 @@
 // and composited front to back at the end; gaps between runs (non-convex
 // meshes) simply composite in order.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -137,11 +138,9 @@ inline void overInto(float* front, float r, float g, float b, float a) {
   } else if (succ >= 0) {
     // The segment lies in front of run succ: succ = segment over succ.
     float* c = k.rgba + 4 * succ;
-    const float t = 1.0f - a;
-    c[0] = r + t * c[0];
-    c[1] = g + t * c[1];
-    c[2] = b + t * c[2];
-    c[3] = a + t * c[3];
+    float s[4] = {r, g, b, a};
+    overInto(s, c[0], c[1], c[2], c[3]);
+    std::copy(s, s + 4, c);
     k.zin[succ] = zin;
     ++m_counters.merges;
     target = succ;

@@ -201,20 +201,18 @@ TEST(Readers, WrittenVtuReadsBack) {
 }
 
 TEST(Readers, BadFilesGiveClearErrors) {
-  std::string good = kLegacyAscii;
+  const std::string good = kLegacyAscii;
+  // The good file with `len` characters at the first `at` replaced by `with`.
+  auto edited = [&](const char* at, size_t len, const char* with) {
+    std::string s = good;
+    s.replace(s.find(at), len, with);
+    return s;
+  };
   expectBad(writeFile("trunc.vtk", good.substr(0, good.find("CELL_TYPES") + 14)), "end of file");
-  std::string wrong = good;
-  wrong.replace(wrong.find("CELLS 3 18"), 10, "CELLS 3 19");
-  expectBad(writeFile("wrongcount.vtk", wrong), "CELLS");
-  std::string range = good;
-  range.replace(range.find("4 0 1 3 4"), 9, "4 0 1 3 9");
-  expectBad(writeFile("range.vtk", range), "out of range");
-  std::string nan = good;
-  nan.replace(nan.find("0 0 1  1 0 1"), 5, "0 0 nan");
-  expectBad(writeFile("nan.vtk", nan), "non-finite");
-  std::string unk = good;
-  unk.replace(unk.find("10 12 5"), 7, "10 99 5");
-  expectBad(writeFile("unknown.vtk", unk), "unknown cell type 99");
+  expectBad(writeFile("wrongcount.vtk", edited("CELLS 3 18", 10, "CELLS 3 19")), "CELLS");
+  expectBad(writeFile("range.vtk", edited("4 0 1 3 4", 9, "4 0 1 3 9")), "out of range");
+  expectBad(writeFile("nan.vtk", edited("0 0 1  1 0 1", 5, "0 0 nan")), "non-finite");
+  expectBad(writeFile("unknown.vtk", edited("10 12 5", 7, "10 99 5")), "unknown cell type 99");
   expectBad(writeFile("absurd.off", "1000000000 5\n0 0 0 1\n"), "larger than the file");
   expectBad(writeFile("short.off", "4 1\n0 0 0 1\n1 0 0 1\n0 1 0 1\n0 0 1 1\n0 1 2\n"), "end of file");
   expectBad(writeFile("offrange.off", "4 1\n0 0 0 1\n1 0 0 1\n0 1 0 1\n0 0 1 1\n0 1 2 7\n"), "out of range");
