@@ -25,8 +25,9 @@ struct RaySegment {
   uint32_t pixel;     // the pixel, packed as (y << 16) | x (images are at most 32768 wide)
   float zin, zout;    // entry and exit depth along the view axis
   float r, g, b, a;   // premultiplied emission and opacity of the segment
+  uint32_t order = 0; // its cell's place in the frame's visiting order (only the merge cost depends on it)
 };
-static_assert(sizeof(RaySegment) == 28, "RaySegment goes on the wire: 28 bytes");
+static_assert(sizeof(RaySegment) == 32, "RaySegment goes on the wire: 32 bytes");
 inline uint32_t packPixel(uint32_t x, uint32_t y) { return (y << 16) | x; }
 inline uint32_t pixelX(uint32_t p) { return p & 0xffffu; }
 inline uint32_t pixelY(uint32_t p) { return p >> 16; }

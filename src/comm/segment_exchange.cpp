@@ -46,6 +46,7 @@ struct SegmentExchange::Impl {
   std::vector<int> indices;
   std::vector<MPI_Status> statuses;
   Deliver deliver;
+  Drain drain;
   double delayUs = 0;
   std::mt19937 rng;
   Backoff backoff;
@@ -63,7 +64,7 @@ struct SegmentExchange::Impl {
   }
 };
 
-SegmentExchange::SegmentExchange(Communicator& comm, const ExchangeOptions& o, Deliver deliver)
+SegmentExchange::SegmentExchange(Communicator& comm, const ExchangeOptions& o, Deliver deliver, Drain drain)
     : m_impl(new Impl), m_depth(o.depth), m_nbuf(o.buffers) {
   if (o.depth < 1) throw InputError("--buffer-depth must be at least 1");
   if (o.buffers < 1) throw InputError("--buffers must be at least 1");
@@ -72,6 +73,7 @@ SegmentExchange::SegmentExchange(Communicator& comm, const ExchangeOptions& o, D
   m.rank = comm.rank();
   m.size = comm.size();
   m.deliver = std::move(deliver);
+  m.drain = std::move(drain);
   m.delayUs = o.debugDelayUs;
   m.rng.seed(o.seed + unsigned(m.rank) * 7919u);
   prctl(PR_SET_TIMERSLACK, 1000UL, 0, 0, 0);  // short sleeps mean short (default slack is 50 us)
@@ -129,6 +131,11 @@ size_t SegmentExchange::pollAs(bool chargePoll) {
     }
     total += size_t(count);
   }
+  if (total && !chargePoll && m.drain) {
+    if (m.tl) m.tl->to(Component::Merge);
+    m.drain();
+    if (m.tl) m.tl->to(home);
+  }
   return total;
 }
 
@@ -155,6 +162,9 @@ void SegmentExchange::sendCurrent(int dest) {
   m.delay();
   using stats::Component;
   stats::Scoped scope(m.tl, Component::Send);
+#if defined(__SSE2__)
+  _mm_sfence();  // the streaming stores of push() are visible before the send
+#endif
   checkMpi(MPI_Issend(&m_storage[idx * size_t(m_depth)], int(o.n * sizeof(RaySegment)), MPI_BYTE, dest, kSegmentTag,
                       MPI_COMM_WORLD, &m.sendReq[idx]),
            "MPI_Issend");

@@ -21,6 +21,9 @@
 #include <functional>
 #include <memory>
 #include <vector>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "stats/timeline.hpp"
 #include "tetvr/types.hpp"
@@ -45,7 +48,11 @@ struct ExchangeCounters {
 class SegmentExchange {
  public:
   using Deliver = std::function<void(const RaySegment*, size_t)>;
-  SegmentExchange(Communicator& comm, const ExchangeOptions& options, Deliver deliver);
+  using Drain = std::function<void()>;
+  // `deliver` takes the segments of each arrived buffer; `drain` (optional)
+  // is called inside the waits after buffers arrived, to merge what can be
+  // merged meanwhile (charged to t_merge).
+  SegmentExchange(Communicator& comm, const ExchangeOptions& options, Deliver deliver, Drain drain = {});
   ~SegmentExchange();
   SegmentExchange(const SegmentExchange&) = delete;
   SegmentExchange& operator=(const SegmentExchange&) = delete;
@@ -57,7 +64,14 @@ class SegmentExchange {
   // Appends a segment for rank `dest` (never this rank).
   void push(int dest, const RaySegment& s) {
     Out& o = m_out[size_t(dest)];
-    m_storage[(size_t(dest) * size_t(m_nbuf) + size_t(o.slot)) * size_t(m_depth) + o.n] = s;
+    RaySegment* d = &m_storage[(size_t(dest) * size_t(m_nbuf) + size_t(o.slot)) * size_t(m_depth) + o.n];
+#if defined(__SSE2__)
+    const int* src = reinterpret_cast<const int*>(&s);
+    int* dst = reinterpret_cast<int*>(d);
+    for (size_t w = 0; w < sizeof(RaySegment) / 4; ++w) _mm_stream_si32(dst + w, src[w]);
+#else
+    *d = s;
+#endif
     if (++o.n == uint32_t(m_depth)) sendCurrent(dest);
   }
   // Merges every buffer that has arrived; returns how many. The test is

@@ -124,11 +124,14 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Collective& comm) {
     members.push_back(std::move(right));
   }
 
-  // Reorder this rank's cells region by region; agree on the true bounds.
+  // Reorder this rank's cells region by region; agree on the true bounds and
+  // on the range of global cell ids (local cell c is global c P + rank).
+  const size_t R = tree.regions.size();
+  const uint64_t P = uint64_t(comm.size()), me = uint64_t(comm.rank());
   std::vector<Cell> cells;
   cells.reserve(n);
-  std::vector<double> bnd(6 * tree.regions.size());
-  for (size_t r = 0; r < tree.regions.size(); ++r) {
+  std::vector<double> bnd(8 * R);
+  for (size_t r = 0; r < R; ++r) {
     KdRegion& reg = tree.regions[r];
     reg.begin = uint32_t(cells.size());
     Bounds b;
@@ -138,16 +141,34 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Collective& comm) {
     }
     reg.end = uint32_t(cells.size());
     for (int a = 0; a < 3; ++a) {
-      bnd[6 * r + size_t(a)] = b.lo[a];
-      bnd[6 * r + 3 + size_t(a)] = -b.hi[a];
+      bnd[8 * r + size_t(a)] = b.lo[a];
+      bnd[8 * r + 3 + size_t(a)] = -b.hi[a];
     }
+    const bool any = !members[r].empty();
+    bnd[8 * r + 6] = any ? double(members[r].front() * P + me) : 1e300;
+    bnd[8 * r + 7] = any ? -double(members[r].back() * P + me) : 1e300;
   }
   comm.allreduceMin(bnd);
-  for (size_t r = 0; r < tree.regions.size(); ++r)
+  for (size_t r = 0; r < R; ++r)
     for (int a = 0; a < 3; ++a) {
-      tree.regions[r].cellBounds.lo[a] = bnd[6 * r + size_t(a)];
-      tree.regions[r].cellBounds.hi[a] = -bnd[6 * r + 3 + size_t(a)];
+      tree.regions[r].cellBounds.lo[a] = bnd[8 * r + size_t(a)];
+      tree.regions[r].cellBounds.hi[a] = -bnd[8 * r + 3 + size_t(a)];
     }
+  if (P > 1) {
+    double spans = 0;
+    for (size_t r = 0; r < R; ++r)
+      if (bnd[8 * r + 6] < 1e300) spans += -bnd[8 * r + 7] - bnd[8 * r + 6] + 1;
+    const double scale = std::min(1.0, 2147483648.0 / std::max(1.0, spans));
+    tree.cellPlace.resize(n);
+    for (size_t r = 0; r < R; ++r) {
+      KdRegion& reg = tree.regions[r];
+      if (bnd[8 * r + 6] >= 1e300) continue;  // no cells on any rank
+      const double g0 = bnd[8 * r + 6];
+      reg.placeWidth = uint32_t((-bnd[8 * r + 7] - g0 + 1) * scale) + 1;
+      for (size_t i = 0; i < members[r].size(); ++i)
+        tree.cellPlace[reg.begin + i] = uint32_t((double(members[r][i] * P + me) - g0) * scale);
+    }
+  }
   mesh.cells = std::move(cells);
   return tree;
 }

@@ -19,6 +19,7 @@ struct KdRegion {
   uint32_t begin = 0, end = 0;  // this rank's cells, after reordering
   double globalCells = 0;
   int level = 0;
+  uint32_t placeWidth = 0;  // the range of cellPlace values in this region (several ranks)
 };
 
 struct KdNode {
@@ -32,6 +33,12 @@ class KdTree {
  public:
   std::vector<KdNode> nodes;     // nodes[0] is the root
   std::vector<KdRegion> regions;
+  // With several ranks: each of this rank's cells (after reordering), its
+  // place in its region's serial visiting order (global cell id order), as
+  // (id - the region's smallest id) s, s <= 1 chosen so the widths of all
+  // regions sum below 2^31. It orders the merge (render/ordered_merge.hpp);
+  // empty on one rank.
+  std::vector<uint32_t> cellPlace;
   // Front-to-back order of the regions for a camera at `eye` (perspective) or
   // looking along `dir` (orthographic).
   std::vector<int> viewOrder(const Vec3& eye, const Vec3& dir, bool parallel) const;
@@ -39,8 +46,9 @@ class KdTree {
   uint64_t hash() const;
 };
 
-// Builds the tree over `mesh.cells` (this rank's cells) and reorders them so
-// that each region's cells are contiguous. `regions` >= 1.
+// Builds the tree over `mesh.cells` (this rank's cells, the round-robin share:
+// local cell c is global cell c P + rank) and reorders them so that each
+// region's cells are contiguous. `regions` >= 1.
 KdTree buildKdTree(TetMesh& mesh, int regions, Collective& comm);
 
 }  // namespace tetvr::partition

@@ -11,6 +11,7 @@
 #include "comm/segment_exchange.hpp"
 #include "partition/kd_tree.hpp"
 #include "render/image_partition.hpp"
+#include "render/ordered_merge.hpp"
 #include "render/scan_converter.hpp"
 #include "render/segment_store.hpp"
 #include "stats/timeline.hpp"
@@ -31,10 +32,10 @@ struct Renderer::Impl {
   std::vector<uint8_t> behind;
   std::unique_ptr<comm::SegmentExchange> exchange;
   // Set for the duration of a frame, for the exchange's delivery callback.
-  render::SegmentStore* store = nullptr;
+  render::OrderedMerge* merge = nullptr;
   const render::ImagePartition* part = nullptr;
-  std::vector<RaySegment> batch;
-  std::vector<int> dests;
+  uint32_t frontier = 0;  // this rank's scan conversion has passed every place below
+  size_t keep = 0;        // own or arrived segments that may wait
 };
 
 Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicator* comm) : m_impl(new Impl) {
@@ -62,8 +63,8 @@ Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicato
     eo.buffers = options.buffers;
     eo.debugDelayUs = options.debugDelayUs;
     m.exchange = std::make_unique<comm::SegmentExchange>(*m.comm, eo, [&m](const RaySegment* s, size_t n) {
-      for (size_t i = 0; i < n; ++i) m.store->insert(m.part->local(pixelX(s[i].pixel), pixelY(s[i].pixel)), s[i]);
-    });
+      for (size_t i = 0; i < n; ++i) m.merge->arrived(m.part->local(pixelX(s[i].pixel), pixelY(s[i].pixel)), s[i]);
+    }, [&m] { m.merge->release(m.frontier, m.keep); });
   }
 }
 
@@ -85,64 +86,62 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   transfer::PreIntegrator pre(tf);
   render::ImagePartition part(W, H, P, me, m.interleave);
   render::SegmentStore store(part.ownedCount(), float(m.options.earlyTermination));
-  m.store = &store;
-  m.part = &part;
   comm::SegmentExchange* ex = m.exchange.get();
+  // Poll every --poll-interval cells, or sooner once the block made half a
+  // send buffer of own segments: large cells (high resolutions) make many
+  // segments each, and the exchange must progress at the rate buffers fill,
+  // not cells pass.
+  const size_t batchLimit = ex ? size_t(std::max(64, ex->depth() / 2)) : 4096;
+  // Own segments wait (in visiting order) for the other ranks' segments of
+  // the same cells, up to a few send buffers' worth (see ordered_merge.hpp);
+  // one process merges each block's segments at once.
+  render::OrderedMerge merge(store, ex ? std::clamp<size_t>(16 * size_t(ex->depth()), 8192, 65536) : 2 * batchLimit);
+  m.keep = !ex ? 0 : merge.capacity() > 2 * batchLimit ? merge.capacity() - 2 * batchLimit : merge.capacity() / 2;
+  m.frontier = 0;
+  m.merge = &merge;
+  m.part = &part;
   if (ex) ex->beginFrame(&tl);
 
-  // Cells are scan-converted in blocks of --poll-interval into a batch; the
-  // batch is then merged (own pixels) and copied into the send buffers (the
-  // others' pixels); then the rank polls for arrived buffers.
+  // Cells are scan-converted in blocks of --poll-interval. A segment for
+  // another rank's pixel goes straight into that rank's send buffer (the
+  // owner is a per-row look-up); this rank's own segments are queued by local
+  // pixel index and merged after the block (one process) or as the other
+  // ranks' segments of the same cells arrive.
   render::FrameContext fc{&vt, m.mesh.nodes.data(), m.proj.data(), m.behind.data(), &pre};
   render::ScanCounters sc;
   std::vector<RaySegment> scratch;
-  std::vector<RaySegment>& batch = m.batch;
-  std::vector<int>& dests = m.dests;
-  batch.clear();
+  uint32_t cellOrder = 0;  // the current cell's place in the global visiting order
   auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
-    batch.push_back({packPixel(x, y), zin, zout, c[0], c[1], c[2], c[3]});
+    if (ex) {
+      const int dest = part.owner(x, y);
+      if (dest != me) {
+        ex->push(dest, {packPixel(x, y), zin, zout, c[0], c[1], c[2], c[3], cellOrder});
+        return;
+      }
+    }
+    merge.own({part.local(x, y), zin, zout, c[0], c[1], c[2], c[3], cellOrder});
   };
+  uint64_t peakHeld = 0;  // runs in the store plus own segments waiting
   // (Only switching components when there is work for them keeps the timer
   // cost low for the many cells that cover no pixel.)
   auto flushBatch = [&] {
-    if (!ex) {
-      if (batch.empty()) return;
+    if (ex) ex->poll();
+    peakHeld = std::max<uint64_t>(peakHeld, store.counters().runs + merge.waiting());
+    if (merge.waiting()) {
       tl.to(Component::Merge);
-      for (const RaySegment& s : batch) store.insert(pixelY(s.pixel) * uint32_t(W) + pixelX(s.pixel), s);
-    } else {
-      // Own pixels are merged; the others' segments are moved to the front of
-      // the batch with their destination, then copied into the send buffers.
-      size_t remote = 0;
-      if (!batch.empty()) {
-        tl.to(Component::Merge);
-        dests.resize(batch.size());
-        for (const RaySegment& s : batch) {
-          const int dest = part.owner(pixelX(s.pixel), pixelY(s.pixel));
-          if (dest == me) {
-            store.insert(part.local(pixelX(s.pixel), pixelY(s.pixel)), s);
-          } else {
-            dests[remote] = dest;
-            batch[remote++] = s;
-          }
-        }
-      }
-      if (remote) {
-        tl.to(Component::Copy);
-        for (size_t i = 0; i < remote; ++i) ex->push(dests[i], batch[i]);
-      }
-      ex->poll();
+      if (ex) merge.release(m.frontier = cellOrder, m.keep);
+      else merge.releaseAll();
     }
-    batch.clear();
+    merge.resetAdded();
   };
   tl.to(Component::Misc);
   const auto order = m.tree.viewOrder(vt.eye(), vt.forward(), vt.parallel());
   const uint32_t block = uint32_t(m.options.pollInterval);
-  // Poll every --poll-interval cells, or sooner once the batch holds half a
-  // send buffer: large cells (high resolutions) make many segments each, and
-  // the exchange must progress at the rate buffers fill, not cells pass.
-  const size_t batchLimit = ex ? size_t(std::max(64, ex->depth() / 2)) : 4096;
+  uint64_t regionBase = 0;  // the place widths of the regions visited before
   for (int r : order) {
     const auto& reg = m.tree.regions[size_t(r)];
+    const uint64_t base = regionBase;
+    regionBase += reg.placeWidth;
     if (!vt.mayBeVisible(reg.cellBounds)) {
       ++st.culledRegions;
       continue;
@@ -160,8 +159,9 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
         tl.to(Component::Scvt);
         const uint32_t e = std::min(stop, c + block);
         while (c < e) {
+          if (ex) cellOrder = uint32_t(base + m.tree.cellPlace[c]);
           render::scanConvertCell(fc, m.mesh.cells[c++], sink, sc, scratch);
-          if (batch.size() >= batchLimit) break;
+          if (merge.added() >= batchLimit) break;
         }
         flushBatch();
       }
@@ -171,6 +171,7 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   }
   if (ex) {
     tl.to(Component::Copy);
+    m.frontier = UINT32_MAX;  // no own segments come any more
     ex->finish();  // flush, then merge until the exchange is complete
     const auto& k = ex->counters();
     st.segmentsSent = k.segmentsSent;
@@ -180,7 +181,8 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
     st.blockedSends = k.blockedSends;
   }
 
-  tl.to(Component::Merge);  // the final front-to-back composite of the runs
+  tl.to(Component::Merge);  // what still waits, then the final front-to-back composite
+  merge.releaseAll();
   std::vector<float> local(part.ownedCount() * 4);
   for (uint32_t p = 0; p < uint32_t(part.ownedCount()); ++p) store.composite(p, &local[size_t(p) * 4]);
   st.cells = sc.cells;
@@ -190,9 +192,9 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   st.merges = store.counters().merges;
   st.dropped = store.counters().dropped;
   st.composited = store.composited();
-  st.peakRuns = store.counters().peakRuns;
+  st.peakRuns = std::max<uint64_t>(store.counters().peakRuns, peakHeld);
   st.received = store.counters().received;
-  m.store = nullptr;
+  m.merge = nullptr;
   m.part = nullptr;
 
   Image img;

@@ -43,7 +43,7 @@ int checkStats(const nlohmann::json& j) {
       merges += k.at("merges").get<uint64_t>();
       dropped += k.at("segments_dropped").get<uint64_t>();
       composited += k.at("runs_composited").get<uint64_t>();
-      EXPECT_EQ(k.at("bytes_sent").get<uint64_t>(), 28 * k.at("segments_sent").get<uint64_t>());
+      EXPECT_EQ(k.at("bytes_sent").get<uint64_t>(), 32 * k.at("segments_sent").get<uint64_t>());
     }
     EXPECT_EQ(sent, received);                           // nothing lost in the exchange
     EXPECT_EQ(generated, mergedIn);                      // every segment reached its pixel's owner
