@@ -48,7 +48,9 @@ class OrderedMerge {
   }
   // Merges everything still waiting, in order.
   void releaseAll() {
-    while (!m_own.empty() || !m_arrived.empty()) releaseOne();
+    while (!m_own.empty() && !m_arrived.empty()) releaseOne();
+    drain(m_own);
+    drain(m_arrived);
   }
   size_t waiting() const { return m_own.size() + m_arrived.size(); }
   size_t capacity() const { return m_own.capacity(); }
@@ -79,6 +81,12 @@ class OrderedMerge {
     std::vector<RaySegment> m_buf;
     uint64_t m_mask = 0, m_head = 0, m_tail = 0;
   };
+  void drain(Ring& q) {
+    while (!q.empty()) {
+      const RaySegment& s = q.pop();
+      m_store.insert(s.pixel, s);
+    }
+  }
   // Merges the earlier of the two queue fronts (or the only one).
   void releaseOne() {
     Ring& q = m_arrived.empty() || (!m_own.empty() && m_own.front().order <= m_arrived.front().order) ? m_own : m_arrived;

@@ -129,6 +129,36 @@ inline void emitSegment(const FrameContext& f, int x, int y, double hF, double h
   sink(uint32_t(x), uint32_t(y), zin, zout, rgba);
 }
 
+#if defined(__SSE2__)
+// The segments for pixels (x, y) and (x + 1, y) from their entry and exit
+// values in two lanes: the operations of emitSegment(), so the same bits.
+template <class Sink>
+inline void emitPair(const FrameContext& f, int x, int y, __m128d hF, __m128d hsF, __m128d hB, __m128d hsB, Sink& sink,
+                     ScanCounters& k) {
+  __m128d dF = hF, sF = hsF, dB = hB, sB = hsB;
+  if (!f.view->parallel()) {
+    const __m128d one = _mm_set1_pd(1.0);
+    dF = _mm_div_pd(one, hF), sF = _mm_mul_pd(hsF, dF), dB = _mm_div_pd(one, hB), sB = _mm_mul_pd(hsB, dB);
+  }
+  alignas(16) float zin[4], zout[4];
+  _mm_store_ps(zin, _mm_cvtpd_ps(dF));
+  _mm_store_ps(zout, _mm_cvtpd_ps(dB));
+  if (zin[0] == zout[0] || zin[1] == zout[1]) {  // a lane of no length: one at a time
+    alignas(16) double v[4][2];
+    _mm_store_pd(v[0], hF), _mm_store_pd(v[1], hsF), _mm_store_pd(v[2], hB), _mm_store_pd(v[3], hsB);
+    for (int l = 0; l < 2; ++l) emitSegment(f, x + l, y, v[0][l], v[1][l], v[2][l], v[3][l], sink, k);
+    return;
+  }
+  __m128d L = _mm_mul_pd(_mm_sub_pd(dB, dF), f.view->rayLengthPerDepth2(x, y));
+  L = _mm_and_pd(L, _mm_cmpgt_pd(L, _mm_setzero_pd()));  // L > 0 ? L : 0
+  float c0[4], c1[4];
+  f.pre->integrate2(sF, sB, L, c0, c1);
+  k.segments += 2;
+  sink(uint32_t(x), uint32_t(y), zin[0], zout[0], c0);
+  sink(uint32_t(x + 1), uint32_t(y), zin[1], zout[1], c1);
+}
+#endif
+
 template <class Int, class Sink>
 void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0, int x1, int y0, int y1, Sink& sink,
                   ScanCounters& kc) {
@@ -212,7 +242,18 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
           const FacePlane& F = front[fi].plane;
           const FacePlane& B = back[bi].plane;
           const double fh = F.rowH(y), fs = F.rowHs(y), bh = B.rowH(y), bs = B.rowHs(y);
-          for (int x = x0 + k; x < x0 + next; ++x) {
+          int x = x0 + k;
+#if defined(__SSE2__)
+          // Two pixels at a time.
+          const __m128d vfh = _mm_set1_pd(fh), vfs = _mm_set1_pd(fs), vbh = _mm_set1_pd(bh), vbs = _mm_set1_pd(bs);
+          const __m128d fgx = _mm_set1_pd(F.hgx), fsx = _mm_set1_pd(F.sgx), bgx = _mm_set1_pd(B.hgx), bsx = _mm_set1_pd(B.sgx);
+          for (; x + 1 < x0 + next; x += 2) {
+            const __m128d rf = _mm_set_pd(F.dx(x + 1), F.dx(x)), rb = _mm_set_pd(B.dx(x + 1), B.dx(x));
+            emitPair(f, x, y, _mm_add_pd(vfh, _mm_mul_pd(fgx, rf)), _mm_add_pd(vfs, _mm_mul_pd(fsx, rf)),
+                     _mm_add_pd(vbh, _mm_mul_pd(bgx, rb)), _mm_add_pd(vbs, _mm_mul_pd(bsx, rb)), sink, kc);
+          }
+#endif
+          for (; x < x0 + next; ++x) {
             const double rf = F.dx(x), rb = B.dx(x);
             emitSegment(f, x, y, fh + F.hgx * rf, fs + F.sgx * rf, bh + B.hgx * rb, bs + B.sgx * rb, sink, kc);
           }

@@ -8,8 +8,15 @@
 //   zeta = exp(-(a + b) / 2),  psi = integral_0^1 T(u) du.
 // attenuation() returns P = 1 - psi, Q = psi - zeta and A, each to ~1e-13.
 #pragma once
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace tetvr::transfer {
+
+// Below this optical depth (front and back) a segment is "thin": two short
+// polynomials (smallP4, smallA6) are exact to ~1e-14.
+inline constexpr double kThinDepth = 0.006;
 
 struct Attenuation {
   double P, Q, A;
@@ -60,6 +67,31 @@ inline double smallA6(double m) {
   const double e0 = 1 - m * 0.5, e1 = 1.0 / 6 - m * (1.0 / 24), e2 = 1.0 / 120 - m * (1.0 / 720);
   return m * (e0 + m2 * (e1 + m2 * e2));
 }
+#if defined(__SSE2__)
+// The same two in SSE2 lanes, operation for operation (the same bits per lane).
+inline __m128d smallP4(__m128d a, __m128d b) {
+  const auto& c = kSmall.c;
+  auto k = [](double v) { return _mm_set1_pd(v); };
+  const __m128d a2 = _mm_mul_pd(a, a), b2 = _mm_mul_pd(b, b), ab = _mm_mul_pd(a, b);
+  const __m128d L = _mm_add_pd(_mm_mul_pd(k(c[1][0]), a), _mm_mul_pd(k(c[0][1]), b));
+  const __m128d Q =
+      _mm_add_pd(_mm_add_pd(_mm_mul_pd(k(c[2][0]), a2), _mm_mul_pd(k(c[1][1]), ab)), _mm_mul_pd(k(c[0][2]), b2));
+  const __m128d U = _mm_add_pd(
+      _mm_add_pd(_mm_mul_pd(k(c[3][0]), a), _mm_mul_pd(k(c[2][1]), b)),
+      _mm_add_pd(_mm_add_pd(_mm_mul_pd(k(c[4][0]), a2), _mm_mul_pd(k(c[3][1]), ab)), _mm_mul_pd(k(c[2][2]), b2)));
+  const __m128d V = _mm_add_pd(_mm_add_pd(_mm_mul_pd(k(c[1][2]), a), _mm_mul_pd(k(c[0][3]), b)),
+                               _mm_add_pd(_mm_mul_pd(k(c[1][3]), ab), _mm_mul_pd(k(c[0][4]), b2)));
+  return _mm_add_pd(_mm_add_pd(L, Q), _mm_add_pd(_mm_mul_pd(a2, U), _mm_mul_pd(b2, V)));
+}
+inline __m128d smallA6(__m128d m) {
+  auto k = [](double v) { return _mm_set1_pd(v); };
+  const __m128d m2 = _mm_mul_pd(m, m);
+  const __m128d e0 = _mm_sub_pd(k(1), _mm_mul_pd(m, k(0.5)));
+  const __m128d e1 = _mm_sub_pd(k(1.0 / 6), _mm_mul_pd(m, k(1.0 / 24)));
+  const __m128d e2 = _mm_sub_pd(k(1.0 / 120), _mm_mul_pd(m, k(1.0 / 720)));
+  return _mm_mul_pd(m, _mm_add_pd(e0, _mm_mul_pd(m2, _mm_add_pd(e1, _mm_mul_pd(m2, e2)))));
+}
+#endif
 Attenuation attenuationThick(double a, double b);
 }  // namespace detail
 
@@ -69,7 +101,7 @@ inline Attenuation attenuation(double a, double b) {
   if (a < 0) a = 0;
   if (b < 0) b = 0;
   const double mx = a > b ? a : b, m = 0.5 * (a + b);
-  if (mx <= 0.006) {
+  if (mx <= kThinDepth) {
     double P = detail::smallP4(a, b), A = detail::smallA6(m);
     return {P, A - P, A};
   }

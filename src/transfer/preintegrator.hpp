@@ -29,6 +29,41 @@ class PreIntegrator {
     }
     integrateSplit(sf, sb, L, out);
   }
+#if defined(__SSE2__)
+  // Two segments at once (neighbouring pixels of a span), lane 0 into out0.
+  // The common case, each within one clean interval and both thin, runs in
+  // SSE2 lanes with the operations of integrate() and attenuation(), so it
+  // gives the same bits; anything else goes through integrate() per segment.
+  void integrate2(__m128d sf, __m128d sb, __m128d L, float out0[4], float out1[4]) const {
+    alignas(16) double f[2], b[2], l[2];
+    _mm_store_pd(f, sf), _mm_store_pd(b, sb), _mm_store_pd(l, L);
+    const int k0 = cleanInterval(f[0]), k1 = cleanInterval(f[1]);
+    if (l[0] > 0 && l[1] > 0 && k0 >= 0 && k1 >= 0 && k0 == cleanInterval(b[0]) && k1 == cleanInterval(b[1])) {
+      const Interval &i0 = m_intervals[size_t(k0)], &i1 = m_intervals[size_t(k1)];
+      const __m128d s0 = _mm_set_pd(i1.s0, i0.s0), t = _mm_set_pd(i1.t, i0.t), dt = _mm_set_pd(i1.dt, i0.dt);
+      const __m128d dF = _mm_sub_pd(sf, s0), dB = _mm_sub_pd(sb, s0), zero = _mm_setzero_pd();
+      __m128d a = _mm_mul_pd(_mm_add_pd(t, _mm_mul_pd(dt, dF)), L);
+      __m128d c = _mm_mul_pd(_mm_add_pd(t, _mm_mul_pd(dt, dB)), L);
+      // attenuation(): negative depths (rounding) count as zero.
+      a = _mm_and_pd(a, _mm_cmpge_pd(a, zero)), c = _mm_and_pd(c, _mm_cmpge_pd(c, zero));
+      const __m128d mx = _mm_max_pd(a, c);
+      if (_mm_movemask_pd(_mm_cmple_pd(mx, _mm_set1_pd(kThinDepth))) == 3) {
+        const __m128d m = _mm_mul_pd(_mm_set1_pd(0.5), _mm_add_pd(a, c));
+        const __m128d P = detail::smallP4(a, c), A = detail::smallA6(m), Q = _mm_sub_pd(A, P);
+        const __m128d w0 = _mm_add_pd(P, Q), w1 = _mm_add_pd(_mm_mul_pd(dF, P), _mm_mul_pd(dB, Q));
+        alignas(16) double o[4][2];
+        for (int k = 0; k < 3; ++k)
+          _mm_store_pd(o[k], _mm_add_pd(_mm_mul_pd(_mm_set_pd(i1.c[k], i0.c[k]), w0),
+                                        _mm_mul_pd(_mm_set_pd(i1.dc[k], i0.dc[k]), w1)));
+        _mm_store_pd(o[3], A);
+        for (int k = 0; k < 4; ++k) out0[k] = float(o[k][0]), out1[k] = float(o[k][1]);
+        return;
+      }
+    }
+    integrate(f[0], b[0], l[0], out0);
+    integrate(f[1], b[1], l[1], out1);
+  }
+#endif
 
  private:
   struct Interval {  // c(s) = c + dc (s - s0), tau(s) = t + dt (s - s0)

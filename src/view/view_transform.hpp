@@ -4,6 +4,9 @@
 // screen position is snapped to 1/65536 pixel (kFixedShift bits) so that the
 // edge functions of the scan converter are exact integers.
 #pragma once
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -68,6 +71,15 @@ class ViewTransform {
     double a = rayA(i), b = rayB(j);
     return std::sqrt(1.0 + a * a + b * b);
   }
+#if defined(__SSE2__)
+  // The same for pixels (i, j) and (i + 1, j), in two lanes (the same operations).
+  __m128d rayLengthPerDepth2(int i, int j) const {
+    if (m_parallel) return _mm_set1_pd(1.0);
+    const __m128d a = _mm_mul_pd(_mm_sub_pd(_mm_set_pd(double(i + 1), double(i)), _mm_set1_pd(m_cu)), _mm_set1_pd(m_invK));
+    const double b = rayB(j);
+    return _mm_sqrt_pd(_mm_add_pd(_mm_add_pd(_mm_set1_pd(1.0), _mm_mul_pd(a, a)), _mm_set1_pd(b * b)));
+  }
+#endif
 
   void project(const std::vector<Node>& nodes, std::vector<ProjectedNode>& out, std::vector<uint8_t>& behind) const;
   // Conservative test: can anything inside `b` be visible?
