@@ -17,6 +17,8 @@ namespace tetvr::transfer {
 // Below this optical depth (front and back) a segment is "thin": two short
 // polynomials (smallP4, smallA6) are exact to ~1e-14.
 inline constexpr double kThinDepth = 0.006;
+// Below this, longer polynomials (smallP<6>, smallA<8>) still are.
+inline constexpr double kSmallDepth = 0.032;
 
 struct Attenuation {
   double P, Q, A;
@@ -83,6 +85,22 @@ inline __m128d smallP4(__m128d a, __m128d b) {
                                _mm_add_pd(_mm_mul_pd(k(c[1][3]), ab), _mm_mul_pd(k(c[0][4]), b2)));
   return _mm_add_pd(_mm_add_pd(L, Q), _mm_add_pd(_mm_mul_pd(a2, U), _mm_mul_pd(b2, V)));
 }
+template <int N>
+inline __m128d smallP(__m128d a, __m128d b) {
+  __m128d P = _mm_setzero_pd();
+  for (int r = N; r >= 0; --r) {
+    __m128d inner = _mm_setzero_pd();
+    for (int t = N - r; t >= 0; --t) inner = _mm_add_pd(_mm_mul_pd(inner, b), _mm_set1_pd(kSmall.c[r][t]));
+    P = _mm_add_pd(_mm_mul_pd(P, a), inner);
+  }
+  return P;
+}
+template <int N>
+inline __m128d smallA(__m128d m) {
+  __m128d A = _mm_setzero_pd();
+  for (int n = N; n >= 1; --n) A = _mm_mul_pd(_mm_mul_pd(m, _mm_set1_pd(1.0 / n)), _mm_sub_pd(_mm_set1_pd(1.0), A));
+  return A;
+}
 inline __m128d smallA6(__m128d m) {
   auto k = [](double v) { return _mm_set1_pd(v); };
   const __m128d m2 = _mm_mul_pd(m, m);
@@ -105,7 +123,7 @@ inline Attenuation attenuation(double a, double b) {
     double P = detail::smallP4(a, b), A = detail::smallA6(m);
     return {P, A - P, A};
   }
-  if (mx <= 0.032) {
+  if (mx <= kSmallDepth) {
     double P = detail::smallP<6>(a, b), A = detail::smallA<8>(m);
     return {P, A - P, A};
   }

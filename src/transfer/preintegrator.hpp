@@ -31,9 +31,10 @@ class PreIntegrator {
   }
 #if defined(__SSE2__)
   // Two segments at once (neighbouring pixels of a span), lane 0 into out0.
-  // The common case, each within one clean interval and both thin, runs in
-  // SSE2 lanes with the operations of integrate() and attenuation(), so it
-  // gives the same bits; anything else goes through integrate() per segment.
+  // The common case, each within one clean interval and of small optical
+  // depth (attenuation()'s polynomial tiers), runs in SSE2 lanes with the
+  // same operations, so it gives the same bits; anything else goes through
+  // integrate() per segment.
   void integrate2(__m128d sf, __m128d sb, __m128d L, float out0[4], float out1[4]) const {
     alignas(16) double f[2], b[2], l[2];
     _mm_store_pd(f, sf), _mm_store_pd(b, sb), _mm_store_pd(l, L);
@@ -47,9 +48,22 @@ class PreIntegrator {
       // attenuation(): negative depths (rounding) count as zero.
       a = _mm_and_pd(a, _mm_cmpge_pd(a, zero)), c = _mm_and_pd(c, _mm_cmpge_pd(c, zero));
       const __m128d mx = _mm_max_pd(a, c);
-      if (_mm_movemask_pd(_mm_cmple_pd(mx, _mm_set1_pd(kThinDepth))) == 3) {
+      const int thin = _mm_movemask_pd(_mm_cmple_pd(mx, _mm_set1_pd(kThinDepth)));
+      if (_mm_movemask_pd(_mm_cmple_pd(mx, _mm_set1_pd(kSmallDepth))) == 3) {
+        // Each lane with its own polynomials (attenuation()'s two tiers).
         const __m128d m = _mm_mul_pd(_mm_set1_pd(0.5), _mm_add_pd(a, c));
-        const __m128d P = detail::smallP4(a, c), A = detail::smallA6(m), Q = _mm_sub_pd(A, P);
+        __m128d P, A;
+        if (thin == 3) {
+          P = detail::smallP4(a, c), A = detail::smallA6(m);
+        } else {
+          P = detail::smallP<6>(a, c), A = detail::smallA<8>(m);
+          if (thin) {
+            const __m128d sel = _mm_cmple_pd(mx, _mm_set1_pd(kThinDepth));
+            P = _mm_or_pd(_mm_and_pd(sel, detail::smallP4(a, c)), _mm_andnot_pd(sel, P));
+            A = _mm_or_pd(_mm_and_pd(sel, detail::smallA6(m)), _mm_andnot_pd(sel, A));
+          }
+        }
+        const __m128d Q = _mm_sub_pd(A, P);
         const __m128d w0 = _mm_add_pd(P, Q), w1 = _mm_add_pd(_mm_mul_pd(dF, P), _mm_mul_pd(dB, Q));
         alignas(16) double o[4][2];
         for (int k = 0; k < 3; ++k)
