@@ -55,7 +55,9 @@ def tetvr_frames(mesh, field, views, size, ranks, tmp, tag):
     """Renders the views with tetvr at `ranks`; returns (frame times, stats, npy paths)."""
     stats = os.path.join(tmp, f"{tag}.json")
     raw = os.path.join(tmp, f"{tag}.npy")
-    cmd = ["mpiexec", "--oversubscribe", "--bind-to", "none", "-n", str(ranks), TETVR, "render", mesh,
+    # One rank per core where they fit (as bench/mpi_scaling.sh), oversubscribed otherwise.
+    bind = ["--bind-to", "core"] if ranks <= (os.cpu_count() or 1) else ["--oversubscribe", "--bind-to", "none"]
+    cmd = ["mpiexec", *bind, "-n", str(ranks), TETVR, "render", mesh,
            "--field", field, "--view", ",".join(views), "--size", size, "--out", "", "--raw", raw,
            "--stats", stats, "--no-table"]
     run(cmd)
