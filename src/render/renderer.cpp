@@ -129,8 +129,12 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
     peakHeld = std::max<uint64_t>(peakHeld, store.counters().runs + merge.waiting());
     if (merge.waiting()) {
       tl.to(Component::Merge);
-      if (ex) merge.release(m.frontier = cellOrder, m.keep);
-      else merge.releaseAll();
+      if (ex) {
+        m.frontier = cellOrder;  // every own segment before this cell is queued
+        merge.release(m.frontier, m.keep);
+      } else {
+        merge.releaseAll();
+      }
     }
     merge.resetAdded();
   };
