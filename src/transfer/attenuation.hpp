@@ -17,8 +17,10 @@ namespace tetvr::transfer {
 // Below this optical depth (front and back) a segment is "thin": two short
 // polynomials (smallP4, smallA6) are exact to ~1e-14.
 inline constexpr double kThinDepth = 0.006;
-// Below this, longer polynomials (smallP<6>, smallA<8>) still are.
+// Below these, longer polynomials still are: smallP<6> and smallA<8>, then
+// smallP<8> and smallA<10> (truncation below 1e-14 at 0.15).
 inline constexpr double kSmallDepth = 0.032;
+inline constexpr double kMidDepth = 0.15;
 
 struct Attenuation {
   double P, Q, A;
@@ -114,7 +116,8 @@ Attenuation attenuationThick(double a, double b);
 }  // namespace detail
 
 // Inline: thin segments (the common case) are two short polynomials, exact to
-// ~1e-14 with no cancellation; thicker ones go to the closed forms.
+// ~1e-14 with no cancellation (three tiers of length by optical depth);
+// thicker ones go to the closed forms.
 inline Attenuation attenuation(double a, double b) {
   if (a < 0) a = 0;
   if (b < 0) b = 0;
@@ -125,6 +128,10 @@ inline Attenuation attenuation(double a, double b) {
   }
   if (mx <= kSmallDepth) {
     double P = detail::smallP<6>(a, b), A = detail::smallA<8>(m);
+    return {P, A - P, A};
+  }
+  if (mx <= kMidDepth) {
+    double P = detail::smallP<8>(a, b), A = detail::smallA<10>(m);
     return {P, A - P, A};
   }
   return detail::attenuationThick(a, b);

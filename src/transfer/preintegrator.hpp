@@ -48,20 +48,27 @@ class PreIntegrator {
       // attenuation(): negative depths (rounding) count as zero.
       a = _mm_and_pd(a, _mm_cmpge_pd(a, zero)), c = _mm_and_pd(c, _mm_cmpge_pd(c, zero));
       const __m128d mx = _mm_max_pd(a, c);
-      const int thin = _mm_movemask_pd(_mm_cmple_pd(mx, _mm_set1_pd(kThinDepth)));
-      if (_mm_movemask_pd(_mm_cmple_pd(mx, _mm_set1_pd(kSmallDepth))) == 3) {
-        // Each lane with its own polynomials (attenuation()'s two tiers).
+      const int tier1 = _mm_movemask_pd(_mm_cmple_pd(mx, _mm_set1_pd(kThinDepth)));
+      const int tier2 = _mm_movemask_pd(_mm_cmple_pd(mx, _mm_set1_pd(kSmallDepth)));
+      const int tier3 = _mm_movemask_pd(_mm_cmple_pd(mx, _mm_set1_pd(kMidDepth)));
+      if (tier3 == 3) {
+        // Each lane with its own tier of attenuation()'s polynomials.
         const __m128d m = _mm_mul_pd(_mm_set1_pd(0.5), _mm_add_pd(a, c));
+        auto tierOf = [&](int lane) { return (tier1 >> lane & 1) ? 1 : (tier2 >> lane & 1) ? 2 : 3; };
+        auto poly = [&](int tier, __m128d& P, __m128d& A) {
+          if (tier == 1) P = detail::smallP4(a, c), A = detail::smallA6(m);
+          else if (tier == 2) P = detail::smallP<6>(a, c), A = detail::smallA<8>(m);
+          else P = detail::smallP<8>(a, c), A = detail::smallA<10>(m);
+        };
+        const int t0 = tierOf(0), t1 = tierOf(1);
         __m128d P, A;
-        if (thin == 3) {
-          P = detail::smallP4(a, c), A = detail::smallA6(m);
-        } else {
-          P = detail::smallP<6>(a, c), A = detail::smallA<8>(m);
-          if (thin) {
-            const __m128d sel = _mm_cmple_pd(mx, _mm_set1_pd(kThinDepth));
-            P = _mm_or_pd(_mm_and_pd(sel, detail::smallP4(a, c)), _mm_andnot_pd(sel, P));
-            A = _mm_or_pd(_mm_and_pd(sel, detail::smallA6(m)), _mm_andnot_pd(sel, A));
-          }
+        poly(t0, P, A);
+        if (t1 != t0) {  // lane 1 from its own tier
+          __m128d P1, A1;
+          poly(t1, P1, A1);
+          const __m128d hi = _mm_castsi128_pd(_mm_set_epi64x(-1, 0));
+          P = _mm_or_pd(_mm_and_pd(hi, P1), _mm_andnot_pd(hi, P));
+          A = _mm_or_pd(_mm_and_pd(hi, A1), _mm_andnot_pd(hi, A));
         }
         const __m128d Q = _mm_sub_pd(A, P);
         const __m128d w0 = _mm_add_pd(P, Q), w1 = _mm_add_pd(_mm_mul_pd(dF, P), _mm_mul_pd(dB, Q));

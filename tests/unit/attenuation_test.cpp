@@ -81,3 +81,23 @@ TEST(Attenuation, MatchesQuadratureOverAllRegimes) {
   }
   EXPECT_LT(worst, 1e-9);
 }
+
+TEST(Attenuation, PolynomialTiersHoldUpToTheirLimits) {
+  // Depths around and between the tiers' limits (0.006, 0.032, 0.15) and just
+  // past the last one, where the closed forms take over: each tier's
+  // truncation stays at ~1e-14 absolute (the header's promise).
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (double lim : {0.006, 0.032, 0.15, 0.2}) {
+    for (int t = 0; t < 200; ++t) {
+      double a = lim * (t % 3 == 0 ? 1 - 1e-9 * u(rng) : u(rng)), b = lim * u(rng);
+      if (t % 2) std::swap(a, b);
+      long double psi = psiQuad(a, b), zeta = expl(-0.5L * (a + b));
+      auto at = attenuation(a, b);
+      double scale = 0.5 * (a + b);
+      EXPECT_LT(std::fabs(at.P - double(1 - psi)), 1e-12 * scale + 2e-14) << "a=" << a << " b=" << b;
+      EXPECT_LT(std::fabs(at.Q - double(psi - zeta)), 1e-12 * scale + 2e-14) << "a=" << a << " b=" << b;
+      EXPECT_LT(std::fabs(at.A - double(1 - zeta)), 1e-14) << "a=" << a << " b=" << b;
+    }
+  }
+}
