@@ -12,14 +12,15 @@ reps=${REPS:-3}
 out=$(mktemp -d)
 echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(nproc) cores, $(mpiexec --version | head -1)"
 echo "mesh: $data, 400x400, views $views, median of $reps runs"
-run() {  # P, label, extra args
-  local P=$1 label=$2; shift 2
-  for r in $(seq "$reps"); do
-    # One rank per core where they fit (steadier timings); oversubscribed otherwise.
-    if [ "$P" -le "$(nproc)" ]; then bind=(--bind-to core); else bind=(--oversubscribe --bind-to none); fi
-    mpiexec "${bind[@]}" -n "$P" build/tetvr render "$data" --size 400x400 --view $views \
-      --out '' --no-table --stats "$out/$label.$r.json" "$@" 2>/dev/null
-  done
+render() {  # P, label, rep, extra args
+  local P=$1 label=$2 r=$3; shift 3
+  # One rank per core where they fit (steadier timings); oversubscribed otherwise.
+  if [ "$P" -le "$(nproc)" ]; then bind=(--bind-to core); else bind=(--oversubscribe --bind-to none); fi
+  mpiexec "${bind[@]}" -n "$P" build/tetvr render "$data" --size 400x400 --view $views \
+    --out '' --no-table --stats "$out/$label.$r.json" "$@" 2>/dev/null
+}
+report() {  # P, label
+  local P=$1 label=$2
   python3 - "$out" "$label" "$reps" "$P" <<'PY'
 import json, sys, statistics
 d, label, reps, P = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
@@ -35,7 +36,15 @@ print(f"{label:34s} P={P}  mean frame {statistics.median(means):.4f} s   "
 open(f"{d}/{label}.mean", "w").write(str(statistics.median(means)))
 PY
 }
-run 1 "P=1" ; run 2 "P=2 (default depth and poll)"
+run() {  # P, label, extra args
+  local P=$1 label=$2; shift 2
+  for r in $(seq "$reps"); do render "$P" "$label" "$r" "$@"; done
+  report "$P" "$label"
+}
+# The speedup: 1 and 2 ranks alternate, so both see the same phases of the
+# machine (its speed drifts by 10-20% over minutes).
+for r in $(seq "$reps"); do render 1 "P=1" "$r"; render 2 "P=2 (default depth and poll)" "$r"; done
+report 1 "P=1"; report 2 "P=2 (default depth and poll)"
 python3 -c "import sys; a=float(open('$out/P=1.mean').read()); b=float(open('$out/P=2 (default depth and poll).mean').read()); print(f'speedup at 2 ranks: {a/b:.2f}')"
 [ "${SPEEDUP_ONLY:-0}" = 1 ] && { rm -rf "$out"; exit 0; }
 for P in 2 8; do
