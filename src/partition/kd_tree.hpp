@@ -36,8 +36,8 @@ class KdTree {
   // With several ranks: each of this rank's cells (after reordering), its
   // place in its region's serial visiting order (global cell id order), as
   // (id - the region's smallest id) s, s <= 1 chosen so the widths of all
-  // regions sum below 2^31. It orders the merge (render/ordered_merge.hpp);
-  // empty on one rank.
+  // regions sum below 2^31. It orders the merge (render/ordered_merge.hpp):
+  // only the cost depends on it, never the image. Empty on one rank.
   std::vector<uint32_t> cellPlace;
   // Front-to-back order of the regions for a camera at `eye` (perspective) or
   // looking along `dir` (orthographic).
