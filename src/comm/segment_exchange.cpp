@@ -4,6 +4,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <random>
 #include <sched.h>
 #include <sys/prctl.h>
@@ -79,6 +80,7 @@ SegmentExchange::SegmentExchange(Communicator& comm, const ExchangeOptions& o, D
   prctl(PR_SET_TIMERSLACK, 1000UL, 0, 0, 0);  // short sleeps mean short (default slack is 50 us)
   m_out.resize(size_t(m.size));
   m_storage.resize(size_t(m.size) * size_t(m_nbuf) * size_t(m_depth));
+  m_stream = reinterpret_cast<uintptr_t>(m_storage.data()) % 16 == 0;  // push() streams 16 bytes at a time
   m.sendReq.assign(size_t(m.size) * size_t(m_nbuf), MPI_REQUEST_NULL);
   size_t R = size_t(std::clamp(m.size, 4, 32));
   m.recvReq.assign(R, MPI_REQUEST_NULL);

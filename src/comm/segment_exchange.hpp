@@ -69,10 +69,18 @@ class SegmentExchange {
     // Streaming stores: the buffer was last read by the receiving core (the
     // transfer is a single copy by the receiver), so plain stores would first
     // fetch its lines back. (Oxygen Post, 2 ranks: 0.009-0.019 -> 0.005 s of
-    // copying per frame.)
-    const int* src = reinterpret_cast<const int*>(&s);
-    int* dst = reinterpret_cast<int*>(d);
-    for (size_t w = 0; w < sizeof(RaySegment) / 4; ++w) _mm_stream_si32(dst + w, src[w]);
+    // copying per frame.) The segment is read through __m128i loads, which
+    // may alias anything; the buffer's 32-byte slots are 16-byte aligned
+    // (checked once: m_stream).
+    static_assert(sizeof(RaySegment) == 32);
+    if (!m_stream) {
+      *d = s;
+    } else {
+      const __m128i lo = _mm_loadu_si128(reinterpret_cast<const __m128i*>(&s));
+      const __m128i hi = _mm_loadu_si128(reinterpret_cast<const __m128i*>(&s) + 1);
+      _mm_stream_si128(reinterpret_cast<__m128i*>(d), lo);
+      _mm_stream_si128(reinterpret_cast<__m128i*>(d) + 1, hi);
+    }
 #else
     *d = s;
 #endif
@@ -102,6 +110,7 @@ class SegmentExchange {
   std::vector<Out> m_out;
   std::vector<RaySegment> m_storage;
   int m_depth, m_nbuf;
+  bool m_stream = false;  // the send buffers are 16-byte aligned (streaming stores)
   ExchangeCounters m_counters;
 };
 
