@@ -40,10 +40,7 @@ class OrderedMerge {
   // its oldest (and what precedes them) are merged anyway.
   void release(uint32_t frontier, size_t keep) {
     while (!m_own.empty() && !m_arrived.empty()) releaseOne();
-    while (!m_arrived.empty() && m_arrived.front().order < frontier) {
-      const RaySegment& s = m_arrived.pop();
-      m_store.insert(s.pixel, s);
-    }
+    while (!m_arrived.empty() && m_arrived.front().order < frontier) mergeFront(m_arrived);
     while (m_own.size() > keep || m_arrived.size() > keep) releaseOne();
   }
   // Merges everything still waiting, in order.
@@ -81,17 +78,16 @@ class OrderedMerge {
     std::vector<RaySegment> m_buf;
     uint64_t m_mask = 0, m_head = 0, m_tail = 0;
   };
+  void mergeFront(Ring& q) {
+    const RaySegment& s = q.pop();
+    m_store.insert(s.pixel, s);
+  }
   void drain(Ring& q) {
-    while (!q.empty()) {
-      const RaySegment& s = q.pop();
-      m_store.insert(s.pixel, s);
-    }
+    while (!q.empty()) mergeFront(q);
   }
   // Merges the earlier of the two queue fronts (or the only one).
   void releaseOne() {
-    Ring& q = m_arrived.empty() || (!m_own.empty() && m_own.front().order <= m_arrived.front().order) ? m_own : m_arrived;
-    const RaySegment& s = q.pop();
-    m_store.insert(s.pixel, s);
+    mergeFront(m_arrived.empty() || (!m_own.empty() && m_own.front().order <= m_arrived.front().order) ? m_own : m_arrived);
   }
   SegmentStore& m_store;
   Ring m_own, m_arrived;

@@ -96,7 +96,8 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   // the same cells, up to a few send buffers' worth (see ordered_merge.hpp);
   // one process merges each block's segments at once.
   render::OrderedMerge merge(store, ex ? std::clamp<size_t>(16 * size_t(ex->depth()), 8192, 65536) : 2 * batchLimit);
-  m.keep = !ex ? 0 : merge.capacity() > 2 * batchLimit ? merge.capacity() - 2 * batchLimit : merge.capacity() / 2;
+  // Room for two blocks' segments before the oldest must go in anyway.
+  m.keep = ex ? merge.capacity() - std::min(2 * batchLimit, merge.capacity() / 2) : 0;
   m.frontier = 0;
   m.merge = &merge;
   m.part = &part;

@@ -36,82 +36,78 @@ struct SmallDepth {
 };
 extern const SmallDepth kSmall;
 
+#if defined(__SSE2__)
+// Two doubles in SSE2 lanes with double's arithmetic, so that the polynomials
+// below are written once and evaluate one segment (T = double) or two
+// (T = Lanes) with the same operations, hence the same bits per lane.
+struct Lanes {
+  __m128d v;
+  explicit Lanes(double x) : v(_mm_set1_pd(x)) {}
+  explicit Lanes(__m128d x) : v(x) {}
+};
+inline Lanes operator+(Lanes x, Lanes y) { return Lanes(_mm_add_pd(x.v, y.v)); }
+inline Lanes operator-(Lanes x, Lanes y) { return Lanes(_mm_sub_pd(x.v, y.v)); }
+inline Lanes operator*(Lanes x, Lanes y) { return Lanes(_mm_mul_pd(x.v, y.v)); }
+inline Lanes operator+(Lanes x, double y) { return x + Lanes(y); }
+inline Lanes operator-(double x, Lanes y) { return Lanes(x) - y; }
+inline Lanes operator*(double x, Lanes y) { return Lanes(x) * y; }
+inline Lanes operator*(Lanes x, double y) { return x * Lanes(y); }
+#endif
+
 // P(a, b) by Horner in a, truncated at total order N (error below
 // max(a, b)^(N+1) / ((N+1)! (N+2))).
-template <int N>
-inline double smallP(double a, double b) {
-  double P = 0;
+template <int N, class T>
+inline T smallP(T a, T b) {
+  T P(0.0);
   for (int r = N; r >= 0; --r) {
-    double inner = 0;
+    T inner(0.0);
     for (int t = N - r; t >= 0; --t) inner = inner * b + kSmall.c[r][t];
     P = P * a + inner;
   }
   return P;
 }
 // 1 - exp(-m) for small m, nested: m (1 - m/2 (1 - m/3 (...))).
-template <int N>
-inline double smallA(double m) {
-  double A = 0;
+template <int N, class T>
+inline T smallA(T m) {
+  T A(0.0);
   for (int n = N; n >= 1; --n) A = m * (1.0 / n) * (1.0 - A);
   return A;
 }
 // The same two for the thinnest segments (N = 4 and 6), by Estrin's scheme:
 // fewer operations and shorter dependency chains than Horner's.
-inline double smallP4(double a, double b) {
+template <class T>
+inline T smallP4(T a, T b) {
   const auto& c = kSmall.c;
-  const double a2 = a * a, b2 = b * b, ab = a * b;
-  const double L = c[1][0] * a + c[0][1] * b;
-  const double Q = c[2][0] * a2 + c[1][1] * ab + c[0][2] * b2;
-  const double U = (c[3][0] * a + c[2][1] * b) + (c[4][0] * a2 + c[3][1] * ab + c[2][2] * b2);
-  const double V = (c[1][2] * a + c[0][3] * b) + (c[1][3] * ab + c[0][4] * b2);
+  const T a2 = a * a, b2 = b * b, ab = a * b;
+  const T L = c[1][0] * a + c[0][1] * b;
+  const T Q = c[2][0] * a2 + c[1][1] * ab + c[0][2] * b2;
+  const T U = (c[3][0] * a + c[2][1] * b) + (c[4][0] * a2 + c[3][1] * ab + c[2][2] * b2);
+  const T V = (c[1][2] * a + c[0][3] * b) + (c[1][3] * ab + c[0][4] * b2);
   return (L + Q) + (a2 * U + b2 * V);
 }
-inline double smallA6(double m) {
-  const double m2 = m * m;
-  const double e0 = 1 - m * 0.5, e1 = 1.0 / 6 - m * (1.0 / 24), e2 = 1.0 / 120 - m * (1.0 / 720);
+template <class T>
+inline T smallA6(T m) {
+  const T m2 = m * m;
+  const T e0 = 1.0 - m * 0.5, e1 = 1.0 / 6 - m * (1.0 / 24), e2 = 1.0 / 120 - m * (1.0 / 720);
   return m * (e0 + m2 * (e1 + m2 * e2));
 }
-#if defined(__SSE2__)
-// The same two in SSE2 lanes, operation for operation (the same bits per lane).
-inline __m128d smallP4(__m128d a, __m128d b) {
-  const auto& c = kSmall.c;
-  auto k = [](double v) { return _mm_set1_pd(v); };
-  const __m128d a2 = _mm_mul_pd(a, a), b2 = _mm_mul_pd(b, b), ab = _mm_mul_pd(a, b);
-  const __m128d L = _mm_add_pd(_mm_mul_pd(k(c[1][0]), a), _mm_mul_pd(k(c[0][1]), b));
-  const __m128d Q =
-      _mm_add_pd(_mm_add_pd(_mm_mul_pd(k(c[2][0]), a2), _mm_mul_pd(k(c[1][1]), ab)), _mm_mul_pd(k(c[0][2]), b2));
-  const __m128d U = _mm_add_pd(
-      _mm_add_pd(_mm_mul_pd(k(c[3][0]), a), _mm_mul_pd(k(c[2][1]), b)),
-      _mm_add_pd(_mm_add_pd(_mm_mul_pd(k(c[4][0]), a2), _mm_mul_pd(k(c[3][1]), ab)), _mm_mul_pd(k(c[2][2]), b2)));
-  const __m128d V = _mm_add_pd(_mm_add_pd(_mm_mul_pd(k(c[1][2]), a), _mm_mul_pd(k(c[0][3]), b)),
-                               _mm_add_pd(_mm_mul_pd(k(c[1][3]), ab), _mm_mul_pd(k(c[0][4]), b2)));
-  return _mm_add_pd(_mm_add_pd(L, Q), _mm_add_pd(_mm_mul_pd(a2, U), _mm_mul_pd(b2, V)));
+// Which polynomial tier a segment of largest optical depth mx takes (1 to 3),
+// or 0 for the closed forms.
+inline int polynomialTier(double mx) {
+  return mx <= kThinDepth ? 1 : mx <= kSmallDepth ? 2 : mx <= kMidDepth ? 3 : 0;
 }
-template <int N>
-inline __m128d smallP(__m128d a, __m128d b) {
-  __m128d P = _mm_setzero_pd();
-  for (int r = N; r >= 0; --r) {
-    __m128d inner = _mm_setzero_pd();
-    for (int t = N - r; t >= 0; --t) inner = _mm_add_pd(_mm_mul_pd(inner, b), _mm_set1_pd(kSmall.c[r][t]));
-    P = _mm_add_pd(_mm_mul_pd(P, a), inner);
+// P and A = 1 - zeta of tier `tier` (see polynomialTier), depths a, b >= 0.
+template <class T>
+inline void tierPA(int tier, T a, T b, T& P, T& A) {
+  const T m = 0.5 * (a + b);
+  if (tier == 1) {
+    P = smallP4(a, b), A = smallA6(m);
+  } else if (tier == 2) {
+    P = smallP<6>(a, b), A = smallA<8>(m);
+  } else {
+    P = smallP<8>(a, b), A = smallA<10>(m);
   }
-  return P;
 }
-template <int N>
-inline __m128d smallA(__m128d m) {
-  __m128d A = _mm_setzero_pd();
-  for (int n = N; n >= 1; --n) A = _mm_mul_pd(_mm_mul_pd(m, _mm_set1_pd(1.0 / n)), _mm_sub_pd(_mm_set1_pd(1.0), A));
-  return A;
-}
-inline __m128d smallA6(__m128d m) {
-  auto k = [](double v) { return _mm_set1_pd(v); };
-  const __m128d m2 = _mm_mul_pd(m, m);
-  const __m128d e0 = _mm_sub_pd(k(1), _mm_mul_pd(m, k(0.5)));
-  const __m128d e1 = _mm_sub_pd(k(1.0 / 6), _mm_mul_pd(m, k(1.0 / 24)));
-  const __m128d e2 = _mm_sub_pd(k(1.0 / 120), _mm_mul_pd(m, k(1.0 / 720)));
-  return _mm_mul_pd(m, _mm_add_pd(e0, _mm_mul_pd(m2, _mm_add_pd(e1, _mm_mul_pd(m2, e2)))));
-}
-#endif
 Attenuation attenuationThick(double a, double b);
 }  // namespace detail
 
@@ -121,21 +117,34 @@ Attenuation attenuationThick(double a, double b);
 inline Attenuation attenuation(double a, double b) {
   if (a < 0) a = 0;
   if (b < 0) b = 0;
-  const double mx = a > b ? a : b, m = 0.5 * (a + b);
-  if (mx <= kThinDepth) {
-    double P = detail::smallP4(a, b), A = detail::smallA6(m);
-    return {P, A - P, A};
-  }
-  if (mx <= kSmallDepth) {
-    double P = detail::smallP<6>(a, b), A = detail::smallA<8>(m);
-    return {P, A - P, A};
-  }
-  if (mx <= kMidDepth) {
-    double P = detail::smallP<8>(a, b), A = detail::smallA<10>(m);
-    return {P, A - P, A};
-  }
-  return detail::attenuationThick(a, b);
+  const int tier = detail::polynomialTier(a > b ? a : b);
+  if (!tier) return detail::attenuationThick(a, b);
+  double P, A;
+  detail::tierPA(tier, a, b, P, A);
+  return {P, A - P, A};
 }
+#if defined(__SSE2__)
+// attenuation() for two segments in lanes, each lane with its own tier, when
+// both lie within the polynomial tiers; false otherwise (then take
+// attenuation() per segment).
+inline bool attenuation2(detail::Lanes a, detail::Lanes b, detail::Lanes& P, detail::Lanes& Q, detail::Lanes& A) {
+  const __m128d zero = _mm_setzero_pd();
+  a.v = _mm_and_pd(a.v, _mm_cmpge_pd(a.v, zero));  // negative depths (rounding) count as zero
+  b.v = _mm_and_pd(b.v, _mm_cmpge_pd(b.v, zero));
+  alignas(16) double mx[2];
+  _mm_store_pd(mx, _mm_max_pd(a.v, b.v));
+  const int t0 = detail::polynomialTier(mx[0]), t1 = detail::polynomialTier(mx[1]);
+  if (!t0 || !t1) return false;
+  detail::tierPA(t0, a, b, P, A);
+  if (t1 != t0) {  // lane 1 from its own tier
+    detail::Lanes P1(0.0), A1(0.0);
+    detail::tierPA(t1, a, b, P1, A1);
+    P.v = _mm_move_sd(P1.v, P.v), A.v = _mm_move_sd(A1.v, A.v);  // (lane 0 of the first, lane 1 of the second)
+  }
+  Q = A - P;
+  return true;
+}
+#endif
 
 // Scaled complementary error function exp(x^2) erfc(x) and Dawson's integral
 // exp(-x^2) * integral_0^x exp(t^2) dt, for x >= 0.

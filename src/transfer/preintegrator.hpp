@@ -36,47 +36,22 @@ class PreIntegrator {
   // same operations, so it gives the same bits; anything else goes through
   // integrate() per segment.
   void integrate2(__m128d sf, __m128d sb, __m128d L, float out0[4], float out1[4]) const {
+    using detail::Lanes;
     alignas(16) double f[2], b[2], l[2];
     _mm_store_pd(f, sf), _mm_store_pd(b, sb), _mm_store_pd(l, L);
     const int k0 = cleanInterval(f[0]), k1 = cleanInterval(f[1]);
     if (l[0] > 0 && l[1] > 0 && k0 >= 0 && k1 >= 0 && k0 == cleanInterval(b[0]) && k1 == cleanInterval(b[1])) {
       const Interval &i0 = m_intervals[size_t(k0)], &i1 = m_intervals[size_t(k1)];
-      const __m128d s0 = _mm_set_pd(i1.s0, i0.s0), t = _mm_set_pd(i1.t, i0.t), dt = _mm_set_pd(i1.dt, i0.dt);
-      const __m128d dF = _mm_sub_pd(sf, s0), dB = _mm_sub_pd(sb, s0), zero = _mm_setzero_pd();
-      __m128d a = _mm_mul_pd(_mm_add_pd(t, _mm_mul_pd(dt, dF)), L);
-      __m128d c = _mm_mul_pd(_mm_add_pd(t, _mm_mul_pd(dt, dB)), L);
-      // attenuation(): negative depths (rounding) count as zero.
-      a = _mm_and_pd(a, _mm_cmpge_pd(a, zero)), c = _mm_and_pd(c, _mm_cmpge_pd(c, zero));
-      const __m128d mx = _mm_max_pd(a, c);
-      const int tier1 = _mm_movemask_pd(_mm_cmple_pd(mx, _mm_set1_pd(kThinDepth)));
-      const int tier2 = _mm_movemask_pd(_mm_cmple_pd(mx, _mm_set1_pd(kSmallDepth)));
-      const int tier3 = _mm_movemask_pd(_mm_cmple_pd(mx, _mm_set1_pd(kMidDepth)));
-      if (tier3 == 3) {
-        // Each lane with its own tier of attenuation()'s polynomials.
-        const __m128d m = _mm_mul_pd(_mm_set1_pd(0.5), _mm_add_pd(a, c));
-        auto tierOf = [&](int lane) { return (tier1 >> lane & 1) ? 1 : (tier2 >> lane & 1) ? 2 : 3; };
-        auto poly = [&](int tier, __m128d& P, __m128d& A) {
-          if (tier == 1) P = detail::smallP4(a, c), A = detail::smallA6(m);
-          else if (tier == 2) P = detail::smallP<6>(a, c), A = detail::smallA<8>(m);
-          else P = detail::smallP<8>(a, c), A = detail::smallA<10>(m);
-        };
-        const int t0 = tierOf(0), t1 = tierOf(1);
-        __m128d P, A;
-        poly(t0, P, A);
-        if (t1 != t0) {  // lane 1 from its own tier
-          __m128d P1, A1;
-          poly(t1, P1, A1);
-          const __m128d hi = _mm_castsi128_pd(_mm_set_epi64x(-1, 0));
-          P = _mm_or_pd(_mm_and_pd(hi, P1), _mm_andnot_pd(hi, P));
-          A = _mm_or_pd(_mm_and_pd(hi, A1), _mm_andnot_pd(hi, A));
-        }
-        const __m128d Q = _mm_sub_pd(A, P);
-        const __m128d w0 = _mm_add_pd(P, Q), w1 = _mm_add_pd(_mm_mul_pd(dF, P), _mm_mul_pd(dB, Q));
+      auto pair = [](double lane0, double lane1) { return Lanes(_mm_set_pd(lane1, lane0)); };
+      const Lanes t = pair(i0.t, i1.t), dt = pair(i0.dt, i1.dt), len(L);
+      const Lanes dF = Lanes(sf) - pair(i0.s0, i1.s0), dB = Lanes(sb) - pair(i0.s0, i1.s0);
+      Lanes P(0.0), Q(0.0), A(0.0);
+      if (attenuation2((t + dt * dF) * len, (t + dt * dB) * len, P, Q, A)) {
+        // As integrate(): c(sf) P + c(sb) Q with c(s) = c + dc (s - s0).
+        const Lanes w0 = P + Q, w1 = dF * P + dB * Q;
         alignas(16) double o[4][2];
-        for (int k = 0; k < 3; ++k)
-          _mm_store_pd(o[k], _mm_add_pd(_mm_mul_pd(_mm_set_pd(i1.c[k], i0.c[k]), w0),
-                                        _mm_mul_pd(_mm_set_pd(i1.dc[k], i0.dc[k]), w1)));
-        _mm_store_pd(o[3], A);
+        for (int k = 0; k < 3; ++k) _mm_store_pd(o[k], (pair(i0.c[k], i1.c[k]) * w0 + pair(i0.dc[k], i1.dc[k]) * w1).v);
+        _mm_store_pd(o[3], A.v);
         for (int k = 0; k < 4; ++k) out0[k] = float(o[k][0]), out1[k] = float(o[k][1]);
         return;
       }

@@ -98,6 +98,23 @@ TEST(Attenuation, PolynomialTiersHoldUpToTheirLimits) {
       EXPECT_LT(std::fabs(at.P - double(1 - psi)), 1e-12 * scale + 2e-14) << "a=" << a << " b=" << b;
       EXPECT_LT(std::fabs(at.Q - double(psi - zeta)), 1e-12 * scale + 2e-14) << "a=" << a << " b=" << b;
       EXPECT_LT(std::fabs(at.A - double(1 - zeta)), 1e-14) << "a=" << a << " b=" << b;
+#if defined(__SSE2__)
+      // The two-lane form: this segment in lane 1, a thin one in lane 0.
+      using tetvr::transfer::detail::Lanes;
+      Lanes P(0.0), Q(0.0), A(0.0);
+      const bool lanes = tetvr::transfer::attenuation2(Lanes(_mm_set_pd(a, 1e-4)), Lanes(_mm_set_pd(b, 2e-4)), P, Q, A);
+      EXPECT_EQ(lanes, std::max(a, b) <= tetvr::transfer::kMidDepth) << "a=" << a << " b=" << b;
+      if (lanes) {
+        alignas(16) double p[2], q[2], s[2];
+        _mm_store_pd(p, P.v), _mm_store_pd(q, Q.v), _mm_store_pd(s, A.v);
+        EXPECT_LT(std::fabs(p[1] - double(1 - psi)), 1e-12 * scale + 2e-14) << "a=" << a << " b=" << b;
+        EXPECT_LT(std::fabs(q[1] - double(psi - zeta)), 1e-12 * scale + 2e-14) << "a=" << a << " b=" << b;
+        EXPECT_LT(std::fabs(s[1] - double(1 - zeta)), 1e-14) << "a=" << a << " b=" << b;
+        long double psi0 = psiQuad(1e-4, 2e-4), zeta0 = expl(-0.5L * 3e-4);
+        EXPECT_LT(std::fabs(p[0] - double(1 - psi0)), 2e-14);
+        EXPECT_LT(std::fabs(s[0] - double(1 - zeta0)), 1e-14);
+      }
+#endif
     }
   }
 }
