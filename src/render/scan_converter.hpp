@@ -110,10 +110,12 @@ inline FacePlane makeFacePlane(const view::ProjectedNode& pi, const view::Projec
 
 void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, std::vector<RaySegment>& out);
 
-// The segment for one pixel from the entry and exit values h, hs (see ProjectedNode).
+// The segment for one pixel from the entry and exit values h, hs (see
+// ProjectedNode); `piece`: the transfer function's interval that holds all of
+// the cell's values, or -1 (see PreIntegrator::commonInterval).
 template <class Sink>
-inline void emitSegment(const FrameContext& f, int x, int y, double hF, double hsF, double hB, double hsB, Sink& sink,
-                        ScanCounters& k) {
+inline void emitSegment(const FrameContext& f, int x, int y, double hF, double hsF, double hB, double hsB, int piece,
+                        Sink& sink, ScanCounters& k) {
   double dF, sF, dB, sB;
   if (f.view->parallel()) {
     dF = hF, sF = hsF, dB = hB, sB = hsB;
@@ -124,17 +126,21 @@ inline void emitSegment(const FrameContext& f, int x, int y, double hF, double h
   if (zin == zout) return;  // no length: nothing to add, neighbours still meet
   double L = (dB - dF) * f.view->rayLengthPerDepth(x, y);
   float rgba[4];
-  f.pre->integrate(sF, sB, L > 0 ? L : 0.0, rgba);
+  if (piece >= 0)
+    f.pre->integrateIn(piece, sF, sB, L > 0 ? L : 0.0, rgba);
+  else
+    f.pre->integrate(sF, sB, L > 0 ? L : 0.0, rgba);
   ++k.segments;
   sink(uint32_t(x), uint32_t(y), zin, zout, rgba);
 }
 
 #if defined(__SSE2__)
 // The segments for pixels (x, y) and (x + 1, y) from their entry and exit
-// values in two lanes: the operations of emitSegment(), so the same bits.
+// values in two lanes: the operations of emitSegment(), so the same bits;
+// `pieces`: interval `piece` in both lanes, when piece >= 0.
 template <class Sink>
-inline void emitPair(const FrameContext& f, int x, int y, __m128d hF, __m128d hsF, __m128d hB, __m128d hsB, Sink& sink,
-                     ScanCounters& k) {
+inline void emitPair(const FrameContext& f, int x, int y, __m128d hF, __m128d hsF, __m128d hB, __m128d hsB, int piece,
+                     const transfer::PreIntegrator::Pieces& pieces, Sink& sink, ScanCounters& k) {
   __m128d dF = hF, sF = hsF, dB = hB, sB = hsB;
   if (!f.view->parallel()) {
     const __m128d one = _mm_set1_pd(1.0);
@@ -146,13 +152,16 @@ inline void emitPair(const FrameContext& f, int x, int y, __m128d hF, __m128d hs
   if (zin[0] == zout[0] || zin[1] == zout[1]) {  // a lane of no length: one at a time
     alignas(16) double v[4][2];
     _mm_store_pd(v[0], hF), _mm_store_pd(v[1], hsF), _mm_store_pd(v[2], hB), _mm_store_pd(v[3], hsB);
-    for (int l = 0; l < 2; ++l) emitSegment(f, x + l, y, v[0][l], v[1][l], v[2][l], v[3][l], sink, k);
+    for (int l = 0; l < 2; ++l) emitSegment(f, x + l, y, v[0][l], v[1][l], v[2][l], v[3][l], piece, sink, k);
     return;
   }
   __m128d L = _mm_mul_pd(_mm_sub_pd(dB, dF), f.view->rayLengthPerDepth2(x, y));
   L = _mm_and_pd(L, _mm_cmpgt_pd(L, _mm_setzero_pd()));  // L > 0 ? L : 0
   float c0[4], c1[4];
-  f.pre->integrate2(sF, sB, L, c0, c1);
+  if (piece >= 0)
+    f.pre->integrate2In(pieces, sF, sB, L, c0, c1);
+  else
+    f.pre->integrate2(sF, sB, L, c0, c1);
   k.segments += 2;
   sink(uint32_t(x), uint32_t(y), zin[0], zout[0], c0);
   sink(uint32_t(x + 1), uint32_t(y), zin[1], zout[1], c1);
@@ -204,6 +213,12 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
     }
   }
   if (nf == 0 || nb == 0) return;
+  float smin = f.nodes[id[0]].s, smax = smin;
+  for (int i = 1; i < 4; ++i) smin = std::min(smin, f.nodes[id[i]].s), smax = std::max(smax, f.nodes[id[i]].s);
+  const int piece = f.pre->commonInterval(smin, smax);
+#if defined(__SSE2__)
+  const auto pieces = f.pre->pieces(piece >= 0 ? piece : 0);  // (read only when piece >= 0)
+#endif
   // Along a row each edge bit (E + tie > 0) flips at most once, at a
   // breakpoint found by exact integer division; between breakpoints the bits,
   // and so the front and back faces, are constant. Only the pixels inside the
@@ -250,12 +265,12 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
           for (; x + 1 < x0 + next; x += 2) {
             const __m128d rf = _mm_set_pd(F.dx(x + 1), F.dx(x)), rb = _mm_set_pd(B.dx(x + 1), B.dx(x));
             emitPair(f, x, y, _mm_add_pd(vfh, _mm_mul_pd(fgx, rf)), _mm_add_pd(vfs, _mm_mul_pd(fsx, rf)),
-                     _mm_add_pd(vbh, _mm_mul_pd(bgx, rb)), _mm_add_pd(vbs, _mm_mul_pd(bsx, rb)), sink, kc);
+                     _mm_add_pd(vbh, _mm_mul_pd(bgx, rb)), _mm_add_pd(vbs, _mm_mul_pd(bsx, rb)), piece, pieces, sink, kc);
           }
 #endif
           for (; x < x0 + next; ++x) {
             const double rf = F.dx(x), rb = B.dx(x);
-            emitSegment(f, x, y, fh + F.hgx * rf, fs + F.sgx * rf, bh + B.hgx * rb, bs + B.sgx * rb, sink, kc);
+            emitSegment(f, x, y, fh + F.hgx * rf, fs + F.sgx * rf, bh + B.hgx * rb, bs + B.sgx * rb, piece, sink, kc);
           }
         }
         k = next;

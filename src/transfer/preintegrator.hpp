@@ -17,16 +17,20 @@ class PreIntegrator {
   // Inline: the common segment lies within one piece of the transfer function.
   void integrate(double sf, double sb, double L, float out[4]) const {
     const int k = cleanInterval(sf);
-    if (L > 0 && k >= 0 && k == cleanInterval(sb)) {
-      const Interval& iv = m_intervals[size_t(k)];
-      const double dF = sf - iv.s0, dB = sb - iv.s0;
-      const Attenuation at = attenuation((iv.t + iv.dt * dF) * L, (iv.t + iv.dt * dB) * L);
-      // c(sf) P + c(sb) Q with c(s) = c + dc (s - s0).
-      const double w0 = at.P + at.Q, w1 = dF * at.P + dB * at.Q;
-      for (int c = 0; c < 3; ++c) out[c] = float(iv.c[c] * w0 + iv.dc[c] * w1);
-      out[3] = float(at.A);
-      return;
-    }
+    if (L > 0 && k >= 0 && k == cleanInterval(sb)) return integrateIn(m_intervals[size_t(k)], sf, sb, L, out);
+    integrateSplit(sf, sb, L, out);
+  }
+  // The interval that holds all of [smin, smax] with a margin (see
+  // cleanInterval), or -1. A cell whose node values all lie in one such
+  // interval has every segment in it, whatever the rounding of the values
+  // interpolated at its pixels: the per-segment look-ups can be skipped.
+  int commonInterval(double smin, double smax) const {
+    const int k = cleanInterval(smin);
+    return k >= 0 && k == cleanInterval(smax) ? k : -1;
+  }
+  // integrate() for a segment known to lie in interval k (commonInterval).
+  void integrateIn(int k, double sf, double sb, double L, float out[4]) const {
+    if (L > 0) return integrateIn(m_intervals[size_t(k)], sf, sb, L, out);
     integrateSplit(sf, sb, L, out);
   }
 #if defined(__SSE2__)
@@ -36,26 +40,25 @@ class PreIntegrator {
   // same operations, so it gives the same bits; anything else goes through
   // integrate() per segment.
   void integrate2(__m128d sf, __m128d sb, __m128d L, float out0[4], float out1[4]) const {
-    using detail::Lanes;
     alignas(16) double f[2], b[2], l[2];
     _mm_store_pd(f, sf), _mm_store_pd(b, sb), _mm_store_pd(l, L);
     const int k0 = cleanInterval(f[0]), k1 = cleanInterval(f[1]);
-    if (l[0] > 0 && l[1] > 0 && k0 >= 0 && k1 >= 0 && k0 == cleanInterval(b[0]) && k1 == cleanInterval(b[1])) {
-      const Interval &i0 = m_intervals[size_t(k0)], &i1 = m_intervals[size_t(k1)];
-      auto pair = [](double lane0, double lane1) { return Lanes(_mm_set_pd(lane1, lane0)); };
-      const Lanes t = pair(i0.t, i1.t), dt = pair(i0.dt, i1.dt), len(L);
-      const Lanes dF = Lanes(sf) - pair(i0.s0, i1.s0), dB = Lanes(sb) - pair(i0.s0, i1.s0);
-      Lanes P(0.0), Q(0.0), A(0.0);
-      if (attenuation2((t + dt * dF) * len, (t + dt * dB) * len, P, Q, A)) {
-        // As integrate(): c(sf) P + c(sb) Q with c(s) = c + dc (s - s0).
-        const Lanes w0 = P + Q, w1 = dF * P + dB * Q;
-        alignas(16) double o[4][2];
-        for (int k = 0; k < 3; ++k) _mm_store_pd(o[k], (pair(i0.c[k], i1.c[k]) * w0 + pair(i0.dc[k], i1.dc[k]) * w1).v);
-        _mm_store_pd(o[3], A.v);
-        for (int k = 0; k < 4; ++k) out0[k] = float(o[k][0]), out1[k] = float(o[k][1]);
-        return;
-      }
-    }
+    if (l[0] > 0 && l[1] > 0 && k0 >= 0 && k1 >= 0 && k0 == cleanInterval(b[0]) && k1 == cleanInterval(b[1]) &&
+        inLanes(pieces(m_intervals[size_t(k0)], m_intervals[size_t(k1)]), sf, sb, L, out0, out1))
+      return;
+    integrate(f[0], b[0], l[0], out0);
+    integrate(f[1], b[1], l[1], out1);
+  }
+  // One interval, or two, in the lanes (lane 0 from the first).
+  struct Pieces {
+    detail::Lanes s0, t, dt, c[3], dc[3];
+  };
+  Pieces pieces(int k) const { return pieces(m_intervals[size_t(k)], m_intervals[size_t(k)]); }
+  // integrate2() for two segments known to lie in the intervals of p (commonInterval).
+  void integrate2In(const Pieces& p, __m128d sf, __m128d sb, __m128d L, float out0[4], float out1[4]) const {
+    if (_mm_movemask_pd(_mm_cmpgt_pd(L, _mm_setzero_pd())) == 3 && inLanes(p, sf, sb, L, out0, out1)) return;
+    alignas(16) double f[2], b[2], l[2];
+    _mm_store_pd(f, sf), _mm_store_pd(b, sb), _mm_store_pd(l, L);
     integrate(f[0], b[0], l[0], out0);
     integrate(f[1], b[1], l[1], out1);
   }
@@ -65,6 +68,39 @@ class PreIntegrator {
   struct Interval {  // c(s) = c + dc (s - s0), tau(s) = t + dt (s - s0)
     double s0, c[3], dc[3], t, dt;
   };
+  void integrateIn(const Interval& iv, double sf, double sb, double L, float out[4]) const {
+    const double dF = sf - iv.s0, dB = sb - iv.s0;
+    const Attenuation at = attenuation((iv.t + iv.dt * dF) * L, (iv.t + iv.dt * dB) * L);
+    // c(sf) P + c(sb) Q with c(s) = c + dc (s - s0).
+    const double w0 = at.P + at.Q, w1 = dF * at.P + dB * at.Q;
+    for (int c = 0; c < 3; ++c) out[c] = float(iv.c[c] * w0 + iv.dc[c] * w1);
+    out[3] = float(at.A);
+  }
+#if defined(__SSE2__)
+  static Pieces pieces(const Interval& i0, const Interval& i1) {
+    auto pair = [](double lane0, double lane1) { return detail::Lanes(_mm_set_pd(lane1, lane0)); };
+    Pieces p{pair(i0.s0, i1.s0), pair(i0.t, i1.t), pair(i0.dt, i1.dt), {pair(i0.c[0], i1.c[0]), pair(i0.c[1], i1.c[1]), pair(i0.c[2], i1.c[2])},
+             {pair(i0.dc[0], i1.dc[0]), pair(i0.dc[1], i1.dc[1]), pair(i0.dc[2], i1.dc[2])}};
+    return p;
+  }
+  // The common case, both segments of positive length and small optical depth
+  // (attenuation()'s polynomial tiers), in SSE2 lanes with the operations of
+  // integrateIn(), so the same bits; false if a lane needs the closed forms.
+  static bool inLanes(const Pieces& p, __m128d sf, __m128d sb, __m128d L, float out0[4], float out1[4]) {
+    using detail::Lanes;
+    const Lanes len(L), dF = Lanes(sf) - p.s0, dB = Lanes(sb) - p.s0;
+    Lanes P(0.0), Q(0.0), A(0.0);
+    if (!attenuation2((p.t + p.dt * dF) * len, (p.t + p.dt * dB) * len, P, Q, A)) return false;
+    // As integrateIn(): c(sf) P + c(sb) Q with c(s) = c + dc (s - s0).
+    const Lanes w0 = P + Q, w1 = dF * P + dB * Q;
+    const __m128 r = _mm_cvtpd_ps((p.c[0] * w0 + p.dc[0] * w1).v), g = _mm_cvtpd_ps((p.c[1] * w0 + p.dc[1] * w1).v);
+    const __m128 b = _mm_cvtpd_ps((p.c[2] * w0 + p.dc[2] * w1).v), a = _mm_cvtpd_ps(A.v);
+    const __m128 rg = _mm_unpacklo_ps(r, g), ba = _mm_unpacklo_ps(b, a);  // r0 g0 r1 g1, b0 a0 b1 a1
+    _mm_storeu_ps(out0, _mm_movelh_ps(rg, ba));
+    _mm_storeu_ps(out1, _mm_movehl_ps(ba, rg));
+    return true;
+  }
+#endif
   static constexpr int kBins = 1024;
   // Any segment: split at every control point it crosses.
   void integrateSplit(double sf, double sb, double L, float out[4]) const;
