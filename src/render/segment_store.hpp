@@ -52,6 +52,8 @@ class SegmentStore {
   static constexpr uint32_t kMaxRuns = 32768;
   // A pixel's block of capacity cap in the pool: zin[cap], zout[cap], then
   // premultiplied rgba[cap][4] (the depths the scan reads lie together).
+  // Capacities are powers of two, so four floats from zin + j or zout + j,
+  // j < cap a multiple of 4, always lie within the block.
   static constexpr size_t kFloatsPerRun = 6;
   struct Block {
     float *zin, *zout, *rgba;
@@ -102,20 +104,24 @@ inline void overInto(float* front, float r, float g, float b, float a) {
   int pred = -1, succ = -1;
   int j = 0;
 #if defined(__SSE2__)
-  // Four depths per compare: long lists (many runs waiting for other ranks'
-  // segments) stay cheap to search.
+  // Four depths per compare, the lanes past the last run masked off (a
+  // block's depths can always be read four at a time: see Block): no loop
+  // for the common short lists, long ones (many runs waiting for other
+  // ranks' segments) stay cheap to search.
   const __m128 vin = _mm_set1_ps(zin), vout = _mm_set1_ps(zout);
-  for (; j + 4 <= n; j += 4) {
-    const int mp = _mm_movemask_ps(_mm_cmpeq_ps(_mm_loadu_ps(k.zout + j), vin));
-    const int ms = _mm_movemask_ps(_mm_cmpeq_ps(_mm_loadu_ps(k.zin + j), vout));
+  for (; j < n; j += 4) {
+    const int live = n - j >= 4 ? 0xf : (1 << (n - j)) - 1;
+    const int mp = _mm_movemask_ps(_mm_cmpeq_ps(_mm_loadu_ps(k.zout + j), vin)) & live;
+    const int ms = _mm_movemask_ps(_mm_cmpeq_ps(_mm_loadu_ps(k.zin + j), vout)) & live;
     if (mp) pred = j + 31 - __builtin_clz(unsigned(mp));
     if (ms) succ = j + 31 - __builtin_clz(unsigned(ms));
   }
-#endif
+#else
   for (; j < n; ++j) {
     pred = k.zout[j] == zin ? j : pred;
     succ = k.zin[j] == zout ? j : succ;
   }
+#endif
   int target;
   if (pred >= 0) {
     float* c = k.rgba + 4 * pred;

@@ -70,3 +70,27 @@ TEST(SegmentStore, OpaqueRunDropsWhatIsBehind) {
   EXPECT_NEAR(c[0], 0.0f + 0.9f * 0.9f, 1e-6);
   EXPECT_NEAR(c[3], 0.1f + 0.9f * 0.995f, 1e-6);
 }
+
+// A removed run leaves its depths in the pixel's block (the last run moves
+// into its slot, the old last slot stays as it was); the four-wide search
+// must not see them.
+TEST(SegmentStore, StaleSlotsOfRemovedRunsAreNotMatched) {
+  SegmentStore st(1, 2.0f);
+  st.insert(0, 0, 1, 0.1f, 0.0f, 0.0f, 0.1f);  // run 0: [0, 1]
+  st.insert(0, 2, 3, 0.0f, 0.1f, 0.0f, 0.1f);  // run 1: [2, 3]
+  st.insert(0, 1, 2, 0.0f, 0.0f, 0.1f, 0.1f);  // bridges: run 0 = [0, 3]; slot 1 still reads [2, 3]
+  ASSERT_EQ(st.runCount(0), 1u);
+  st.insert(0, 3, 4, 0.2f, 0.0f, 0.0f, 0.2f);   // continues run 0, not the stale slot 1
+  st.insert(0, -1, 0, 0.0f, 0.2f, 0.0f, 0.2f);  // in front of run 0
+  EXPECT_EQ(st.runCount(0), 1u);
+  std::vector<Seg> all = {{0, 1, {0.1f, 0, 0, 0.1f}},
+                          {2, 3, {0, 0.1f, 0, 0.1f}},
+                          {1, 2, {0, 0, 0.1f, 0.1f}},
+                          {3, 4, {0.2f, 0, 0, 0.2f}},
+                          {-1, 0, {0, 0.2f, 0, 0.2f}}};
+  double want[4];
+  reference(all, want);
+  float got[4];
+  st.composite(0, got);
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(got[k], want[k], 1e-6);
+}
