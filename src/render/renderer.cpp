@@ -94,8 +94,9 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   const size_t batchLimit = ex ? size_t(std::max(64, ex->depth() / 2)) : 4096;
   // Own segments wait (in visiting order) for the other ranks' segments of
   // the same cells, up to a few send buffers' worth (see ordered_merge.hpp);
-  // one process merges each block's segments at once.
-  render::OrderedMerge merge(store, ex ? std::clamp<size_t>(16 * size_t(ex->depth()), 8192, 65536) : 2 * batchLimit);
+  // one process merges each segment as it is made (no queue: measured 4-7%
+  // faster per frame than merging each block's segments after the block).
+  render::OrderedMerge merge(store, ex ? std::clamp<size_t>(16 * size_t(ex->depth()), 8192, 65536) : 0);
   // Room for two blocks' segments before the oldest must go in anyway.
   m.keep = ex ? merge.capacity() - std::min(2 * batchLimit, merge.capacity() / 2) : 0;
   m.frontier = 0;
@@ -106,21 +107,23 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   // Cells are scan-converted in blocks of --poll-interval. A segment for
   // another rank's pixel goes straight into that rank's send buffer (the
   // owner is a per-row look-up); this rank's own segments are queued by local
-  // pixel index and merged after the block (one process) or as the other
-  // ranks' segments of the same cells arrive.
+  // pixel index and merged as the other ranks' segments of the same cells
+  // arrive, or at once in one process (so there its merge time counts as
+  // scan conversion: docs/stats.md).
   render::FrameContext fc{&vt, m.mesh.nodes.data(), m.proj.data(), m.behind.data(), &pre};
   render::ScanCounters sc;
   std::vector<RaySegment> scratch;
   uint32_t cellOrder = 0;  // the current cell's place in the global visiting order
   auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
-    if (ex) {
-      const int dest = part.owner(x, y);
-      if (dest != me) {
-        ex->push(dest, {packPixel(x, y), zin, zout, c[0], c[1], c[2], c[3], cellOrder});
-        return;
-      }
+    if (!ex) {  // one process: the serial order is the order of the scan
+      store.insert(part.local(x, y), zin, zout, c[0], c[1], c[2], c[3]);
+      return;
     }
-    merge.own({part.local(x, y), zin, zout, c[0], c[1], c[2], c[3], cellOrder});
+    const int dest = part.owner(x, y);
+    if (dest != me)
+      ex->push(dest, {packPixel(x, y), zin, zout, c[0], c[1], c[2], c[3], cellOrder});
+    else
+      merge.own({part.local(x, y), zin, zout, c[0], c[1], c[2], c[3], cellOrder});
   };
   uint64_t peakHeld = 0;  // runs in the store plus own segments waiting
   // (Only switching components when there is work for them keeps the timer
