@@ -36,8 +36,14 @@ ViewTransform::ViewTransform(const Camera& c, int width, int height, const Bound
 
 int64_t ViewTransform::toFixed(double u) {
   constexpr double lim = 70368744177664.0;  // 2^46 pixels
+  if (!(u == u)) return 0;  // (NaN: rejected on input; no undefined conversion here)
   u = std::clamp(u, -lim, lim);
-  return std::llround(u * kFixedOne);
+  // std::llround (halves away from zero) without the library call: the
+  // truncation is exact below 2^63 and so is the fraction v - trunc(v).
+  const double v = u * kFixedOne;
+  const int64_t i = int64_t(v);
+  const double frac = v - double(i);
+  return i + (frac >= 0.5) - (frac <= -0.5);
 }
 
 void ViewTransform::project(const std::vector<Node>& nodes, std::vector<ProjectedNode>& out,

@@ -5,6 +5,7 @@
 // exactly on shared faces, edges and vertices.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "partition/kd_tree.hpp"
@@ -121,4 +122,23 @@ TEST(Watertight, CameraInsideClipsAtTheNearPlane) {
     EXPECT_EQ(r.multiRun, 0u);
     EXPECT_EQ(r.covered, 64u * 64u);
   }
+}
+
+// Snapping to the fixed-point grid rounds as std::llround (halves away from
+// zero), ties and their neighbours included.
+TEST(Watertight, FixedPointSnapRoundsLikeLlround) {
+  using tetvr::view::ViewTransform;
+  using tetvr::view::kFixedOne;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-5000.0, 5000.0);
+  std::vector<double> vals = {0.0, -0.0, 1e-300, -1e-300, 1e12, -1e12};
+  for (int i = 0; i < 100000; ++i) vals.push_back(u(rng));
+  for (int i = -2000; i <= 2000; ++i) {  // ties: (i + 1/2) / kFixedOne, and the doubles beside them
+    const double tie = (double(i) + 0.5) / kFixedOne;
+    vals.push_back(tie);
+    vals.push_back(std::nextafter(tie, 1e9));
+    vals.push_back(std::nextafter(tie, -1e9));
+  }
+  for (double v : vals) ASSERT_EQ(ViewTransform::toFixed(v), std::llround(v * kFixedOne)) << v;
+  EXPECT_EQ(ViewTransform::toFixed(std::nan("")), 0);
 }
