@@ -50,6 +50,11 @@ class OrderedMerge {
     drain(m_arrived);
   }
   size_t waiting() const { return m_own.size() + m_arrived.size(); }
+  // Drops anything still queued (a new frame; normally nothing is).
+  void reset() {
+    m_own.clear(), m_arrived.clear();
+    m_mark = m_own.pushed();
+  }
   size_t capacity() const { return m_own.capacity(); }
   // Own segments queued since the counter was last reset (when to poll).
   size_t added() const { return size_t(m_own.pushed() - m_mark); }
@@ -66,6 +71,7 @@ class OrderedMerge {
       m_mask = c - 1;
     }
     bool empty() const { return m_head == m_tail; }
+    void clear() { m_head = m_tail; }
     bool full() const { return m_tail - m_head == m_buf.size(); }
     size_t size() const { return size_t(m_tail - m_head); }
     size_t capacity() const { return m_buf.size(); }

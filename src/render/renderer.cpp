@@ -31,6 +31,12 @@ struct Renderer::Impl {
   std::vector<view::ProjectedNode> proj;
   std::vector<uint8_t> behind;
   std::unique_ptr<comm::SegmentExchange> exchange;
+  // The frame's segment store and merge queues, kept from frame to frame so
+  // that their memory is reused (allocated afresh, they cost a rank 1-2 ms of
+  // page faults per frame).
+  std::unique_ptr<render::SegmentStore> store;
+  std::unique_ptr<render::OrderedMerge> queues;
+  std::vector<float> local;  // the composited owned pixels
   // Set for the duration of a frame, for the exchange's delivery callback.
   render::OrderedMerge* merge = nullptr;
   const render::ImagePartition* part = nullptr;
@@ -85,7 +91,9 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   vt.project(m.mesh.nodes, m.proj, m.behind);
   transfer::PreIntegrator pre(tf);
   render::ImagePartition part(W, H, P, me, m.interleave);
-  render::SegmentStore store(part.ownedCount(), float(m.options.earlyTermination));
+  if (!m.store) m.store = std::make_unique<render::SegmentStore>(part.ownedCount(), float(m.options.earlyTermination));
+  m.store->reset();
+  render::SegmentStore& store = *m.store;
   comm::SegmentExchange* ex = m.exchange.get();
   // Poll every --poll-interval cells, or sooner once the block made half a
   // send buffer of own segments: large cells (high resolutions) make many
@@ -96,7 +104,10 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   // the same cells, up to a few send buffers' worth (see ordered_merge.hpp);
   // one process merges each segment as it is made (no queue: measured 4-7%
   // faster per frame than merging each block's segments after the block).
-  render::OrderedMerge merge(store, ex ? std::clamp<size_t>(16 * size_t(ex->depth()), 8192, 65536) : 0);
+  if (!m.queues)
+    m.queues = std::make_unique<render::OrderedMerge>(store, ex ? std::clamp<size_t>(16 * size_t(ex->depth()), 8192, 65536) : 0);
+  render::OrderedMerge& merge = *m.queues;
+  merge.reset();
   // Room for two blocks' segments before the oldest must go in anyway.
   m.keep = ex ? merge.capacity() - std::min(2 * batchLimit, merge.capacity() / 2) : 0;
   m.frontier = 0;
@@ -191,7 +202,8 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
 
   tl.to(Component::Merge);  // what still waits, then the final front-to-back composite
   merge.releaseAll();
-  std::vector<float> local(part.ownedCount() * 4);
+  std::vector<float>& local = m.local;
+  local.resize(part.ownedCount() * 4);
   for (uint32_t p = 0; p < uint32_t(part.ownedCount()); ++p) store.composite(p, &local[size_t(p) * 4]);
   st.cells = sc.cells;
   st.culledCells = sc.culled;

@@ -11,6 +11,13 @@ SegmentStore::SegmentStore(size_t pixels, float opaque) : m_heads(pixels), m_opa
   m_pool.reserve(pixels * 2 * kFloatsPerRun);
 }
 
+void SegmentStore::reset() {
+  std::fill(m_heads.begin(), m_heads.end(), Head{});
+  m_pool.clear();
+  for (auto& f : m_free) f.clear();
+  m_counters = {};
+}
+
 void SegmentStore::grow(Head& h) {
   const uint32_t oldCap = h.cap, cap = oldCap ? 2 * oldCap : 1;
   if (cap > kMaxRuns) throw std::runtime_error("more than " + std::to_string(kMaxRuns) + " unmerged runs on one pixel");

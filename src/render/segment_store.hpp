@@ -32,6 +32,9 @@ class SegmentStore {
  public:
   // `opaque`: a run with alpha >= opaque hides what lies behind it (1 disables).
   SegmentStore(size_t pixels, float opaque);
+  // Empties the store for a new frame, keeping its memory (no page faults
+  // and no zeroing of fresh pages in the frames that follow).
+  void reset();
   void insert(uint32_t local, const RaySegment& s) { insert(local, s.zin, s.zout, s.r, s.g, s.b, s.a); }
   // Merges the segment into pixel `local`'s runs (inline: the hot path).
   [[gnu::always_inline]] inline void insert(uint32_t local, float zin, float zout, float r, float g, float b, float a);
