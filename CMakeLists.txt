@@ -3,6 +3,10 @@ project(tetvr VERSION 0.1.0 LANGUAGES CXX)
 
 option(TETVR_BUILD_TESTS "Build the tests" ON)
 option(TETVR_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
+# The scan converter takes four pixels at a time in AVX lanes where the CPU it
+# is built for has AVX2, two (SSE2) otherwise. OFF for binaries that must run
+# on other CPUs than the one building them.
+option(TETVR_NATIVE "Build for this machine's CPU (-march=native)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -14,6 +18,13 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TetvrWarnings)
 include(TetvrSanitizers)
+if(TETVR_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native TETVR_HAVE_MARCH_NATIVE)
+  if(TETVR_HAVE_MARCH_NATIVE)
+    add_compile_options(-march=native)
+  endif()
+endif()
 
 find_package(MPI REQUIRED COMPONENTS CXX)
 find_package(PNG REQUIRED)

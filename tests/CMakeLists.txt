@@ -8,7 +8,7 @@ set(TEST_DEFS TETVR_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
 # The independent float64 reference integrator, for the tests only.
 add_library(tetvr_reference STATIC reference/reference_integrator.cpp)
 target_include_directories(tetvr_reference PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tetvr_reference PUBLIC tetvr)
+target_link_libraries(tetvr_reference PUBLIC tetvr tetvr_fp)
 
 file(GLOB UNIT_SOURCES CONFIGURE_DEPENDS unit/*.cpp)
 add_executable(tetvr_unit_tests ${UNIT_SOURCES})

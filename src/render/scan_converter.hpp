@@ -168,6 +168,31 @@ inline void emitPair(const FrameContext& f, int x, int y, __m128d hF, __m128d hs
 }
 #endif
 
+#if defined(__AVX2__)
+// Pixels x .. x + 3 of a span whose cell lies in one interval (pieces):
+// emitPair()'s operations in four lanes, the integral with the deepest
+// segment's polynomial tier; false (nothing emitted) when a segment has no
+// length or needs the closed forms: then take the pairs.
+template <class Sink>
+inline bool emitQuad(const FrameContext& f, int x, int y, __m256d hF, __m256d hsF, __m256d hB, __m256d hsB,
+                     const transfer::PreIntegrator::Pieces4& pieces, Sink& sink, ScanCounters& k) {
+  __m256d dF = hF, sF = hsF, dB = hB, sB = hsB;
+  if (!f.view->parallel()) {
+    const __m256d one = _mm256_set1_pd(1.0);
+    dF = _mm256_div_pd(one, hF), sF = _mm256_mul_pd(hsF, dF), dB = _mm256_div_pd(one, hB), sB = _mm256_mul_pd(hsB, dB);
+  }
+  const __m128 zin = _mm256_cvtpd_ps(dF), zout = _mm256_cvtpd_ps(dB);
+  if (_mm_movemask_ps(_mm_cmpeq_ps(zin, zout))) return false;
+  const __m256d L = _mm256_mul_pd(_mm256_sub_pd(dB, dF), f.view->rayLengthPerDepth4(x, y));
+  alignas(16) float c[4][4], zi[4], zo[4];
+  if (!transfer::PreIntegrator::integrate4In(pieces, sF, sB, L, c)) return false;
+  _mm_store_ps(zi, zin), _mm_store_ps(zo, zout);
+  k.segments += 4;
+  for (int l = 0; l < 4; ++l) sink(uint32_t(x + l), uint32_t(y), zi[l], zo[l], c[l]);
+  return true;
+}
+#endif
+
 template <class Int, class Sink>
 void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0, int x1, int y0, int y1, Sink& sink,
                   ScanCounters& kc) {
@@ -219,6 +244,9 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
 #if defined(__SSE2__)
   const auto pieces = f.pre->pieces(piece >= 0 ? piece : 0);  // (read only when piece >= 0)
 #endif
+#if defined(__AVX2__)
+  const auto pieces4 = f.pre->pieces4(piece >= 0 ? piece : 0);
+#endif
   // Along a row each edge bit (E + tie > 0) flips at most once, at a
   // breakpoint found by exact integer division; between breakpoints the bits,
   // and so the front and back faces, are constant. Only the pixels inside the
@@ -262,6 +290,24 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
           // Two pixels at a time.
           const __m128d vfh = _mm_set1_pd(fh), vfs = _mm_set1_pd(fs), vbh = _mm_set1_pd(bh), vbs = _mm_set1_pd(bs);
           const __m128d fgx = _mm_set1_pd(F.hgx), fsx = _mm_set1_pd(F.sgx), bgx = _mm_set1_pd(B.hgx), bsx = _mm_set1_pd(B.sgx);
+#if defined(__AVX2__)
+          if (piece >= 0) {  // four pixels at a time
+            const __m256d wfh = _mm256_set1_pd(fh), wfs = _mm256_set1_pd(fs), wbh = _mm256_set1_pd(bh), wbs = _mm256_set1_pd(bs);
+            const __m256d wfgx = _mm256_set1_pd(F.hgx), wfsx = _mm256_set1_pd(F.sgx), wbgx = _mm256_set1_pd(B.hgx),
+                          wbsx = _mm256_set1_pd(B.sgx);
+            for (; x + 3 < x0 + next; x += 4) {
+              const __m256d rf = _mm256_set_pd(F.dx(x + 3), F.dx(x + 2), F.dx(x + 1), F.dx(x));
+              const __m256d rb = _mm256_set_pd(B.dx(x + 3), B.dx(x + 2), B.dx(x + 1), B.dx(x));
+              const __m256d qfh = _mm256_add_pd(wfh, _mm256_mul_pd(wfgx, rf)), qfs = _mm256_add_pd(wfs, _mm256_mul_pd(wfsx, rf));
+              const __m256d qbh = _mm256_add_pd(wbh, _mm256_mul_pd(wbgx, rb)), qbs = _mm256_add_pd(wbs, _mm256_mul_pd(wbsx, rb));
+              if (emitQuad(f, x, y, qfh, qfs, qbh, qbs, pieces4, sink, kc)) continue;
+              for (int h = 0; h < 2; ++h) {  // the same values, two at a time
+                auto half = [h](__m256d v) { return h ? _mm256_extractf128_pd(v, 1) : _mm256_castpd256_pd128(v); };
+                emitPair(f, x + 2 * h, y, half(qfh), half(qfs), half(qbh), half(qbs), piece, pieces, sink, kc);
+              }
+            }
+          }
+#endif
           for (; x + 1 < x0 + next; x += 2) {
             const __m128d rf = _mm_set_pd(F.dx(x + 1), F.dx(x)), rb = _mm_set_pd(B.dx(x + 1), B.dx(x));
             emitPair(f, x, y, _mm_add_pd(vfh, _mm_mul_pd(fgx, rf)), _mm_add_pd(vfs, _mm_mul_pd(fsx, rf)),

@@ -8,7 +8,9 @@
 //   zeta = exp(-(a + b) / 2),  psi = integral_0^1 T(u) du.
 // attenuation() returns P = 1 - psi, Q = psi - zeta and A, each to ~1e-13.
 #pragma once
-#if defined(__SSE2__)
+#if defined(__AVX2__)
+#include <immintrin.h>
+#elif defined(__SSE2__)
 #include <emmintrin.h>
 #endif
 
@@ -52,6 +54,21 @@ inline Lanes operator+(Lanes x, double y) { return x + Lanes(y); }
 inline Lanes operator-(double x, Lanes y) { return Lanes(x) - y; }
 inline Lanes operator*(double x, Lanes y) { return Lanes(x) * y; }
 inline Lanes operator*(Lanes x, double y) { return x * Lanes(y); }
+#endif
+#if defined(__AVX2__)
+// The same in four AVX lanes.
+struct Lanes4 {
+  __m256d v;
+  explicit Lanes4(double x) : v(_mm256_set1_pd(x)) {}
+  explicit Lanes4(__m256d x) : v(x) {}
+};
+inline Lanes4 operator+(Lanes4 x, Lanes4 y) { return Lanes4(_mm256_add_pd(x.v, y.v)); }
+inline Lanes4 operator-(Lanes4 x, Lanes4 y) { return Lanes4(_mm256_sub_pd(x.v, y.v)); }
+inline Lanes4 operator*(Lanes4 x, Lanes4 y) { return Lanes4(_mm256_mul_pd(x.v, y.v)); }
+inline Lanes4 operator+(Lanes4 x, double y) { return x + Lanes4(y); }
+inline Lanes4 operator-(double x, Lanes4 y) { return Lanes4(x) - y; }
+inline Lanes4 operator*(double x, Lanes4 y) { return Lanes4(x) * y; }
+inline Lanes4 operator*(Lanes4 x, double y) { return x * Lanes4(y); }
 #endif
 
 // P(a, b) by Horner in a, truncated at total order N (error below
@@ -141,6 +158,23 @@ inline bool attenuation2(detail::Lanes a, detail::Lanes b, detail::Lanes& P, det
     detail::tierPA(t1, a, b, P1, A1);
     P.v = _mm_move_sd(P1.v, P.v), A.v = _mm_move_sd(A1.v, A.v);  // (lane 0 of the first, lane 1 of the second)
   }
+  Q = A - P;
+  return true;
+}
+#endif
+#if defined(__AVX2__)
+// attenuation() for four segments in AVX lanes, all with the tier of the
+// deepest (a longer polynomial is never less exact); false if that one needs
+// the closed forms.
+inline bool attenuation4(detail::Lanes4 a, detail::Lanes4 b, detail::Lanes4& P, detail::Lanes4& Q, detail::Lanes4& A) {
+  const __m256d zero = _mm256_setzero_pd();
+  a.v = _mm256_and_pd(a.v, _mm256_cmp_pd(a.v, zero, _CMP_GE_OQ));  // negative depths (rounding) count as zero
+  b.v = _mm256_and_pd(b.v, _mm256_cmp_pd(b.v, zero, _CMP_GE_OQ));
+  const __m256d mx = _mm256_max_pd(a.v, b.v);
+  const __m128d m2 = _mm_max_pd(_mm256_castpd256_pd128(mx), _mm256_extractf128_pd(mx, 1));
+  const int tier = detail::polynomialTier(_mm_cvtsd_f64(_mm_max_sd(m2, _mm_unpackhi_pd(m2, m2))));
+  if (!tier) return false;
+  detail::tierPA(tier, a, b, P, A);
   Q = A - P;
   return true;
 }

@@ -63,6 +63,34 @@ class PreIntegrator {
     integrate(f[1], b[1], l[1], out1);
   }
 #endif
+#if defined(__AVX2__)
+  // Interval k in four AVX lanes.
+  struct Pieces4 {
+    detail::Lanes4 s0, t, dt, c[3], dc[3];
+  };
+  Pieces4 pieces4(int k) const {
+    using detail::Lanes4;
+    const Interval& i = m_intervals[size_t(k)];
+    return {Lanes4(i.s0), Lanes4(i.t), Lanes4(i.dt), {Lanes4(i.c[0]), Lanes4(i.c[1]), Lanes4(i.c[2])},
+            {Lanes4(i.dc[0]), Lanes4(i.dc[1]), Lanes4(i.dc[2])}};
+  }
+  // Four segments known to lie in the interval of p (commonInterval), as
+  // integrateIn() in four lanes, out[l] from lane l; false (nothing written)
+  // if one has no length or needs the closed forms.
+  static bool integrate4In(const Pieces4& p, __m256d sf, __m256d sb, __m256d L, float out[4][4]) {
+    using detail::Lanes4;
+    if (_mm256_movemask_pd(_mm256_cmp_pd(L, _mm256_setzero_pd(), _CMP_GT_OQ)) != 15) return false;
+    const Lanes4 len(L), dF = Lanes4(sf) - p.s0, dB = Lanes4(sb) - p.s0;
+    Lanes4 P(0.0), Q(0.0), A(0.0);
+    if (!attenuation4((p.t + p.dt * dF) * len, (p.t + p.dt * dB) * len, P, Q, A)) return false;
+    const Lanes4 w0 = P + Q, w1 = dF * P + dB * Q;
+    __m128 r = _mm256_cvtpd_ps((p.c[0] * w0 + p.dc[0] * w1).v), g = _mm256_cvtpd_ps((p.c[1] * w0 + p.dc[1] * w1).v);
+    __m128 b = _mm256_cvtpd_ps((p.c[2] * w0 + p.dc[2] * w1).v), a = _mm256_cvtpd_ps(A.v);
+    _MM_TRANSPOSE4_PS(r, g, b, a);  // now one segment's rgba each
+    _mm_storeu_ps(out[0], r), _mm_storeu_ps(out[1], g), _mm_storeu_ps(out[2], b), _mm_storeu_ps(out[3], a);
+    return true;
+  }
+#endif
 
  private:
   struct Interval {  // c(s) = c + dc (s - s0), tau(s) = t + dt (s - s0)

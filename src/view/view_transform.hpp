@@ -7,6 +7,9 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -78,6 +81,17 @@ class ViewTransform {
     const __m128d a = _mm_mul_pd(_mm_sub_pd(_mm_set_pd(double(i + 1), double(i)), _mm_set1_pd(m_cu)), _mm_set1_pd(m_invK));
     const double b = rayB(j);
     return _mm_sqrt_pd(_mm_add_pd(_mm_add_pd(_mm_set1_pd(1.0), _mm_mul_pd(a, a)), _mm_set1_pd(b * b)));
+  }
+#endif
+#if defined(__AVX2__)
+  // The same for pixels (i .. i + 3, j), in four lanes (the same operations).
+  __m256d rayLengthPerDepth4(int i, int j) const {
+    if (m_parallel) return _mm256_set1_pd(1.0);
+    const __m256d a = _mm256_mul_pd(_mm256_sub_pd(_mm256_set_pd(double(i + 3), double(i + 2), double(i + 1), double(i)),
+                                                  _mm256_set1_pd(m_cu)),
+                                    _mm256_set1_pd(m_invK));
+    const double b = rayB(j);
+    return _mm256_sqrt_pd(_mm256_add_pd(_mm256_add_pd(_mm256_set1_pd(1.0), _mm256_mul_pd(a, a)), _mm256_set1_pd(b * b)));
   }
 #endif
 

@@ -115,6 +115,29 @@ TEST(Attenuation, PolynomialTiersHoldUpToTheirLimits) {
         EXPECT_LT(std::fabs(s[0] - double(1 - zeta0)), 1e-14);
       }
 #endif
+#if defined(__AVX2__)
+      // The four-lane form: this segment in lane 2 sets the tier of all four
+      // (a thin one in lane 0 then takes a longer polynomial than it needs).
+      using tetvr::transfer::detail::Lanes4;
+      Lanes4 P4(0.0), Q4(0.0), A4(0.0);
+      const bool quad = tetvr::transfer::attenuation4(Lanes4(_mm256_set_pd(0.0, a, 0.5 * lim, 1e-4)),
+                                                      Lanes4(_mm256_set_pd(1e-6, b, 0.25 * lim, 2e-4)), P4, Q4, A4);
+      EXPECT_EQ(quad, std::max(a, b) <= tetvr::transfer::kMidDepth) << "a=" << a << " b=" << b;
+      if (quad) {
+        alignas(32) double p[4], q[4], s[4];
+        _mm256_store_pd(p, P4.v), _mm256_store_pd(q, Q4.v), _mm256_store_pd(s, A4.v);
+        EXPECT_LT(std::fabs(p[2] - double(1 - psi)), 1e-12 * scale + 2e-14) << "a=" << a << " b=" << b;
+        EXPECT_LT(std::fabs(q[2] - double(psi - zeta)), 1e-12 * scale + 2e-14) << "a=" << a << " b=" << b;
+        EXPECT_LT(std::fabs(s[2] - double(1 - zeta)), 1e-14) << "a=" << a << " b=" << b;
+        const double lane[4][2] = {{1e-4, 2e-4}, {0.5 * lim, 0.25 * lim}, {a, b}, {0.0, 1e-6}};
+        for (int l : {0, 1, 3}) {
+          long double psiL = psiQuad(lane[l][0], lane[l][1]), zetaL = expl(-0.5L * (lane[l][0] + lane[l][1]));
+          EXPECT_LT(std::fabs(p[l] - double(1 - psiL)), 2e-14) << "lane " << l;
+          EXPECT_LT(std::fabs(q[l] - double(psiL - zetaL)), 2e-14) << "lane " << l;
+          EXPECT_LT(std::fabs(s[l] - double(1 - zetaL)), 1e-14) << "lane " << l;
+        }
+      }
+#endif
     }
   }
 }
