@@ -38,20 +38,22 @@ struct ScanCounters {
 };
 
 // Sorts four ids ascending; returns +1 for an even permutation, -1 for odd.
+// (A sorting network without branches: the ids' order is random.)
 inline int sortIds(uint32_t v[4]) {
-  int sign = 1;
+  unsigned odd = 0;
   auto cs = [&](int a, int b) {
-    if (v[a] > v[b]) {
-      std::swap(v[a], v[b]);
-      sign = -sign;
-    }
+    const uint32_t x = v[a], y = v[b];
+    const bool swap = x > y;
+    v[a] = swap ? y : x;
+    v[b] = swap ? x : y;
+    odd ^= unsigned(swap);
   };
   cs(0, 1);
   cs(2, 3);
   cs(0, 2);
   cs(1, 3);
   cs(1, 2);
-  return sign;
+  return odd ? -1 : 1;
 }
 
 // Edge e joins local vertices kEdgeA[e] < kEdgeB[e].
@@ -332,14 +334,17 @@ template <class Sink>
 void scanConvertCell(const FrameContext& f, const Cell& cell, Sink& sink, ScanCounters& k,
                      std::vector<RaySegment>& scratch) {
   ++k.cells;
-  uint32_t id[4] = {cell.v[0], cell.v[1], cell.v[2], cell.v[3]};
-  const int sigma = sortIds(id);  // cells are stored positively oriented
-  int nbehind = f.behind[id[0]] + f.behind[id[1]] + f.behind[id[2]] + f.behind[id[3]];
+  // Culling first (most cells of a large mesh cover no pixel centre), from
+  // the nodes in any order; the ids are sorted only for cells drawn.
+  const uint32_t* v = cell.v;
+  const int nbehind = f.behind[v[0]] + f.behind[v[1]] + f.behind[v[2]] + f.behind[v[3]];
   if (nbehind == 4) {
     ++k.culled;
     return;
   }
+  uint32_t id[4] = {v[0], v[1], v[2], v[3]};
   if (nbehind > 0) {
+    const int sigma = sortIds(id);  // cells are stored positively oriented
     ++k.clipped;
     scratch.clear();
     scanConvertClipped(f, id, sigma, scratch);
@@ -350,9 +355,9 @@ void scanConvertCell(const FrameContext& f, const Cell& cell, Sink& sink, ScanCo
     k.segments += scratch.size();
     return;
   }
-  int64_t minX = f.proj[id[0]].X, maxX = minX, minY = f.proj[id[0]].Y, maxY = minY;
+  int64_t minX = f.proj[v[0]].X, maxX = minX, minY = f.proj[v[0]].Y, maxY = minY;
   for (int i = 1; i < 4; ++i) {
-    const auto& p = f.proj[id[i]];
+    const auto& p = f.proj[v[i]];
     minX = std::min(minX, p.X), maxX = std::max(maxX, p.X);
     minY = std::min(minY, p.Y), maxY = std::max(maxY, p.Y);
   }
@@ -363,6 +368,7 @@ void scanConvertCell(const FrameContext& f, const Cell& cell, Sink& sink, ScanCo
     ++k.culled;
     return;
   }
+  const int sigma = sortIds(id);  // cells are stored positively oriented
   // int64 is exact while the cell's screen box stays below 2^13 pixels.
   constexpr int64_t lim = int64_t(1) << (13 + view::kFixedShift);
   if (maxX - minX <= lim && maxY - minY <= lim)
