@@ -23,6 +23,12 @@ if(TETVR_NATIVE)
   check_cxx_compiler_flag(-march=native TETVR_HAVE_MARCH_NATIVE)
   if(TETVR_HAVE_MARCH_NATIVE)
     add_compile_options(-march=native)
+    # Not AVX-512: the lanes are 256 bits wide, and valgrind (callgrind,
+    # memcheck) cannot run AVX-512 code.
+    check_cxx_compiler_flag(-mno-avx512f TETVR_HAVE_NO_AVX512)
+    if(TETVR_HAVE_NO_AVX512)
+      add_compile_options(-mno-avx512f)
+    endif()
   endif()
 endif()
 
