@@ -39,36 +39,55 @@ struct SmallDepth {
 extern const SmallDepth kSmall;
 
 #if defined(__SSE2__)
-// Two doubles in SSE2 lanes with double's arithmetic, so that the polynomials
-// below are written once and evaluate one segment (T = double) or two
-// (T = Lanes) with the same operations, hence the same bits per lane.
-struct Lanes {
-  __m128d v;
-  explicit Lanes(double x) : v(_mm_set1_pd(x)) {}
-  explicit Lanes(__m128d x) : v(x) {}
+// Doubles in SIMD lanes with double's arithmetic, so that the polynomials
+// below are written once and evaluate one segment (T = double), two
+// (T = Lanes, SSE2) or four (T = Lanes4, AVX) with the same operations,
+// hence the same bits per lane.
+template <int W>
+struct Simd;  // W lanes: the vector type and its four operations
+template <>
+struct Simd<2> {
+  using V = __m128d;
+  static V set1(double x) { return _mm_set1_pd(x); }
+  static V add(V x, V y) { return _mm_add_pd(x, y); }
+  static V sub(V x, V y) { return _mm_sub_pd(x, y); }
+  static V mul(V x, V y) { return _mm_mul_pd(x, y); }
 };
-inline Lanes operator+(Lanes x, Lanes y) { return Lanes(_mm_add_pd(x.v, y.v)); }
-inline Lanes operator-(Lanes x, Lanes y) { return Lanes(_mm_sub_pd(x.v, y.v)); }
-inline Lanes operator*(Lanes x, Lanes y) { return Lanes(_mm_mul_pd(x.v, y.v)); }
-inline Lanes operator+(Lanes x, double y) { return x + Lanes(y); }
-inline Lanes operator-(double x, Lanes y) { return Lanes(x) - y; }
-inline Lanes operator*(double x, Lanes y) { return Lanes(x) * y; }
-inline Lanes operator*(Lanes x, double y) { return x * Lanes(y); }
-#endif
 #if defined(__AVX2__)
-// The same in four AVX lanes.
-struct Lanes4 {
-  __m256d v;
-  explicit Lanes4(double x) : v(_mm256_set1_pd(x)) {}
-  explicit Lanes4(__m256d x) : v(x) {}
+template <>
+struct Simd<4> {
+  using V = __m256d;
+  static V set1(double x) { return _mm256_set1_pd(x); }
+  static V add(V x, V y) { return _mm256_add_pd(x, y); }
+  static V sub(V x, V y) { return _mm256_sub_pd(x, y); }
+  static V mul(V x, V y) { return _mm256_mul_pd(x, y); }
 };
-inline Lanes4 operator+(Lanes4 x, Lanes4 y) { return Lanes4(_mm256_add_pd(x.v, y.v)); }
-inline Lanes4 operator-(Lanes4 x, Lanes4 y) { return Lanes4(_mm256_sub_pd(x.v, y.v)); }
-inline Lanes4 operator*(Lanes4 x, Lanes4 y) { return Lanes4(_mm256_mul_pd(x.v, y.v)); }
-inline Lanes4 operator+(Lanes4 x, double y) { return x + Lanes4(y); }
-inline Lanes4 operator-(double x, Lanes4 y) { return Lanes4(x) - y; }
-inline Lanes4 operator*(double x, Lanes4 y) { return Lanes4(x) * y; }
-inline Lanes4 operator*(Lanes4 x, double y) { return x * Lanes4(y); }
+#endif
+template <int W>
+struct LanesOf {
+  using S = Simd<W>;
+  typename S::V v;
+  explicit LanesOf(double x) : v(S::set1(x)) {}
+  explicit LanesOf(typename S::V x) : v(x) {}
+};
+template <int W>
+inline LanesOf<W> operator+(LanesOf<W> x, LanesOf<W> y) { return LanesOf<W>(Simd<W>::add(x.v, y.v)); }
+template <int W>
+inline LanesOf<W> operator-(LanesOf<W> x, LanesOf<W> y) { return LanesOf<W>(Simd<W>::sub(x.v, y.v)); }
+template <int W>
+inline LanesOf<W> operator*(LanesOf<W> x, LanesOf<W> y) { return LanesOf<W>(Simd<W>::mul(x.v, y.v)); }
+template <int W>
+inline LanesOf<W> operator+(LanesOf<W> x, double y) { return x + LanesOf<W>(y); }
+template <int W>
+inline LanesOf<W> operator-(double x, LanesOf<W> y) { return LanesOf<W>(x) - y; }
+template <int W>
+inline LanesOf<W> operator*(double x, LanesOf<W> y) { return LanesOf<W>(x) * y; }
+template <int W>
+inline LanesOf<W> operator*(LanesOf<W> x, double y) { return x * LanesOf<W>(y); }
+using Lanes = LanesOf<2>;
+#if defined(__AVX2__)
+using Lanes4 = LanesOf<4>;
+#endif
 #endif
 
 // P(a, b) by Horner in a, truncated at total order N (error below
