@@ -138,11 +138,10 @@ inline void emitSegment(const FrameContext& f, int x, int y, double hF, double h
 
 #if defined(__SSE2__)
 // The segments for pixels (x, y) and (x + 1, y) from their entry and exit
-// values in two lanes: the operations of emitSegment(), so the same bits;
-// `pieces`: interval `piece` in both lanes, when piece >= 0.
+// values in two lanes: the operations of emitSegment(), so the same bits.
 template <class Sink>
 inline void emitPair(const FrameContext& f, int x, int y, __m128d hF, __m128d hsF, __m128d hB, __m128d hsB, int piece,
-                     const transfer::PreIntegrator::Pieces& pieces, Sink& sink, ScanCounters& k) {
+                     Sink& sink, ScanCounters& k) {
   __m128d dF = hF, sF = hsF, dB = hB, sB = hsB;
   if (!f.view->parallel()) {
     const __m128d one = _mm_set1_pd(1.0);
@@ -161,7 +160,7 @@ inline void emitPair(const FrameContext& f, int x, int y, __m128d hF, __m128d hs
   L = _mm_and_pd(L, _mm_cmpgt_pd(L, _mm_setzero_pd()));  // L > 0 ? L : 0
   float c0[4], c1[4];
   if (piece >= 0)
-    f.pre->integrate2In(pieces, sF, sB, L, c0, c1);
+    f.pre->integrate2In(piece, sF, sB, L, c0, c1);
   else
     f.pre->integrate2(sF, sB, L, c0, c1);
   k.segments += 2;
@@ -171,13 +170,13 @@ inline void emitPair(const FrameContext& f, int x, int y, __m128d hF, __m128d hs
 #endif
 
 #if defined(__AVX2__)
-// Pixels x .. x + 3 of a span whose cell lies in one interval (pieces):
+// Pixels x .. x + 3 of a span whose cell lies in interval `piece` (>= 0):
 // emitPair()'s operations in four lanes, the integral with the deepest
 // segment's polynomial tier; false (nothing emitted) when a segment has no
 // length or needs the closed forms: then take the pairs.
 template <class Sink>
-inline bool emitQuad(const FrameContext& f, int x, int y, __m256d hF, __m256d hsF, __m256d hB, __m256d hsB,
-                     const transfer::PreIntegrator::Pieces4& pieces, Sink& sink, ScanCounters& k) {
+inline bool emitQuad(const FrameContext& f, int x, int y, __m256d hF, __m256d hsF, __m256d hB, __m256d hsB, int piece,
+                     Sink& sink, ScanCounters& k) {
   __m256d dF = hF, sF = hsF, dB = hB, sB = hsB;
   if (!f.view->parallel()) {
     const __m256d one = _mm256_set1_pd(1.0);
@@ -187,7 +186,7 @@ inline bool emitQuad(const FrameContext& f, int x, int y, __m256d hF, __m256d hs
   if (_mm_movemask_ps(_mm_cmpeq_ps(zin, zout))) return false;
   const __m256d L = _mm256_mul_pd(_mm256_sub_pd(dB, dF), f.view->rayLengthPerDepth4(x, y));
   alignas(16) float c[4][4], zi[4], zo[4];
-  if (!transfer::PreIntegrator::integrate4In(pieces, sF, sB, L, c)) return false;
+  if (!f.pre->integrate4In(piece, sF, sB, L, c)) return false;
   _mm_store_ps(zi, zin), _mm_store_ps(zo, zout);
   k.segments += 4;
   for (int l = 0; l < 4; ++l) sink(uint32_t(x + l), uint32_t(y), zi[l], zo[l], c[l]);
@@ -243,12 +242,6 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
   float smin = f.nodes[id[0]].s, smax = smin;
   for (int i = 1; i < 4; ++i) smin = std::min(smin, f.nodes[id[i]].s), smax = std::max(smax, f.nodes[id[i]].s);
   const int piece = f.pre->commonInterval(smin, smax);
-#if defined(__SSE2__)
-  const auto pieces = f.pre->pieces(piece >= 0 ? piece : 0);  // (read only when piece >= 0)
-#endif
-#if defined(__AVX2__)
-  const auto pieces4 = f.pre->pieces4(piece >= 0 ? piece : 0);
-#endif
   // Along a row each edge bit (E + tie > 0) flips at most once, at a
   // breakpoint found by exact integer division; between breakpoints the bits,
   // and so the front and back faces, are constant. Only the pixels inside the
@@ -302,10 +295,10 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
               const __m256d rb = _mm256_set_pd(B.dx(x + 3), B.dx(x + 2), B.dx(x + 1), B.dx(x));
               const __m256d qfh = _mm256_add_pd(wfh, _mm256_mul_pd(wfgx, rf)), qfs = _mm256_add_pd(wfs, _mm256_mul_pd(wfsx, rf));
               const __m256d qbh = _mm256_add_pd(wbh, _mm256_mul_pd(wbgx, rb)), qbs = _mm256_add_pd(wbs, _mm256_mul_pd(wbsx, rb));
-              if (emitQuad(f, x, y, qfh, qfs, qbh, qbs, pieces4, sink, kc)) continue;
+              if (emitQuad(f, x, y, qfh, qfs, qbh, qbs, piece, sink, kc)) continue;
               for (int h = 0; h < 2; ++h) {  // the same values, two at a time
                 auto half = [h](__m256d v) { return h ? _mm256_extractf128_pd(v, 1) : _mm256_castpd256_pd128(v); };
-                emitPair(f, x + 2 * h, y, half(qfh), half(qfs), half(qbh), half(qbs), piece, pieces, sink, kc);
+                emitPair(f, x + 2 * h, y, half(qfh), half(qfs), half(qbh), half(qbs), piece, sink, kc);
               }
             }
           }
@@ -313,7 +306,7 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
           for (; x + 1 < x0 + next; x += 2) {
             const __m128d rf = _mm_set_pd(F.dx(x + 1), F.dx(x)), rb = _mm_set_pd(B.dx(x + 1), B.dx(x));
             emitPair(f, x, y, _mm_add_pd(vfh, _mm_mul_pd(fgx, rf)), _mm_add_pd(vfs, _mm_mul_pd(fsx, rf)),
-                     _mm_add_pd(vbh, _mm_mul_pd(bgx, rb)), _mm_add_pd(vbs, _mm_mul_pd(bsx, rb)), piece, pieces, sink, kc);
+                     _mm_add_pd(vbh, _mm_mul_pd(bgx, rb)), _mm_add_pd(vbs, _mm_mul_pd(bsx, rb)), piece, sink, kc);
           }
 #endif
           for (; x < x0 + next; ++x) {

@@ -44,19 +44,15 @@ class PreIntegrator {
     _mm_store_pd(f, sf), _mm_store_pd(b, sb), _mm_store_pd(l, L);
     const int k0 = cleanInterval(f[0]), k1 = cleanInterval(f[1]);
     if (l[0] > 0 && l[1] > 0 && k0 >= 0 && k1 >= 0 && k0 == cleanInterval(b[0]) && k1 == cleanInterval(b[1]) &&
-        inLanes(pieces(m_intervals[size_t(k0)], m_intervals[size_t(k1)]), sf, sb, L, out0, out1))
+        inLanes(pair(m_intervals[size_t(k0)], m_intervals[size_t(k1)]), sf, sb, L, out0, out1))
       return;
     integrate(f[0], b[0], l[0], out0);
     integrate(f[1], b[1], l[1], out1);
   }
-  // One interval, or two, in the lanes (lane 0 from the first).
-  struct Pieces {
-    detail::Lanes s0, t, dt, c[3], dc[3];
-  };
-  Pieces pieces(int k) const { return pieces(m_intervals[size_t(k)], m_intervals[size_t(k)]); }
-  // integrate2() for two segments known to lie in the intervals of p (commonInterval).
-  void integrate2In(const Pieces& p, __m128d sf, __m128d sb, __m128d L, float out0[4], float out1[4]) const {
-    if (_mm_movemask_pd(_mm_cmpgt_pd(L, _mm_setzero_pd())) == 3 && inLanes(p, sf, sb, L, out0, out1)) return;
+  // integrate2() for two segments known to lie in interval k (commonInterval).
+  void integrate2In(int k, __m128d sf, __m128d sb, __m128d L, float out0[4], float out1[4]) const {
+    if (_mm_movemask_pd(_mm_cmpgt_pd(L, _mm_setzero_pd())) == 3 && inLanes(m_lanes2[size_t(k)], sf, sb, L, out0, out1))
+      return;
     alignas(16) double f[2], b[2], l[2];
     _mm_store_pd(f, sf), _mm_store_pd(b, sb), _mm_store_pd(l, L);
     integrate(f[0], b[0], l[0], out0);
@@ -64,28 +60,16 @@ class PreIntegrator {
   }
 #endif
 #if defined(__AVX2__)
-  // Interval k in four AVX lanes.
-  struct Pieces4 {
-    detail::Lanes4 s0, t, dt, c[3], dc[3];
-  };
-  Pieces4 pieces4(int k) const {
-    using detail::Lanes4;
-    const Interval& i = m_intervals[size_t(k)];
-    return {Lanes4(i.s0), Lanes4(i.t), Lanes4(i.dt), {Lanes4(i.c[0]), Lanes4(i.c[1]), Lanes4(i.c[2])},
-            {Lanes4(i.dc[0]), Lanes4(i.dc[1]), Lanes4(i.dc[2])}};
-  }
-  // Four segments known to lie in the interval of p (commonInterval), as
-  // integrateIn() in four lanes, out[l] from lane l; false (nothing written)
-  // if one has no length or needs the closed forms.
-  static bool integrate4In(const Pieces4& p, __m256d sf, __m256d sb, __m256d L, float out[4][4]) {
-    using detail::Lanes4;
+  // Four segments known to lie in interval k (commonInterval), as
+  // integrateIn() in four lanes, out[l] from lane l (the polynomial tier of
+  // the deepest); false (nothing written) if one has no length or needs the
+  // closed forms.
+  bool integrate4In(int k, __m256d sf, __m256d sb, __m256d L, float out[4][4]) const {
     if (_mm256_movemask_pd(_mm256_cmp_pd(L, _mm256_setzero_pd(), _CMP_GT_OQ)) != 15) return false;
-    const Lanes4 len(L), dF = Lanes4(sf) - p.s0, dB = Lanes4(sb) - p.s0;
-    Lanes4 P(0.0), Q(0.0), A(0.0);
-    if (!attenuation4((p.t + p.dt * dF) * len, (p.t + p.dt * dB) * len, P, Q, A)) return false;
-    const Lanes4 w0 = P + Q, w1 = dF * P + dB * Q;
-    __m128 r = _mm256_cvtpd_ps((p.c[0] * w0 + p.dc[0] * w1).v), g = _mm256_cvtpd_ps((p.c[1] * w0 + p.dc[1] * w1).v);
-    __m128 b = _mm256_cvtpd_ps((p.c[2] * w0 + p.dc[2] * w1).v), a = _mm256_cvtpd_ps(A.v);
+    detail::Lanes4 rgba[4] = {detail::Lanes4(0.0), detail::Lanes4(0.0), detail::Lanes4(0.0), detail::Lanes4(0.0)};
+    if (!shade(m_lanes4[size_t(k)], sf, sb, L, rgba)) return false;
+    __m128 r = _mm256_cvtpd_ps(rgba[0].v), g = _mm256_cvtpd_ps(rgba[1].v);
+    __m128 b = _mm256_cvtpd_ps(rgba[2].v), a = _mm256_cvtpd_ps(rgba[3].v);
     _MM_TRANSPOSE4_PS(r, g, b, a);  // now one segment's rgba each
     _mm_storeu_ps(out[0], r), _mm_storeu_ps(out[1], g), _mm_storeu_ps(out[2], b), _mm_storeu_ps(out[3], a);
     return true;
@@ -105,29 +89,58 @@ class PreIntegrator {
     out[3] = float(at.A);
   }
 #if defined(__SSE2__)
-  static Pieces pieces(const Interval& i0, const Interval& i1) {
-    auto pair = [](double lane0, double lane1) { return detail::Lanes(_mm_set_pd(lane1, lane0)); };
-    Pieces p{pair(i0.s0, i1.s0), pair(i0.t, i1.t), pair(i0.dt, i1.dt), {pair(i0.c[0], i1.c[0]), pair(i0.c[1], i1.c[1]), pair(i0.c[2], i1.c[2])},
-             {pair(i0.dc[0], i1.dc[0]), pair(i0.dc[1], i1.dc[1]), pair(i0.dc[2], i1.dc[2])}};
-    return p;
+  // An interval's coefficients in W lanes: one interval in all, or (pair) a
+  // different one per lane.
+  template <int W>
+  struct Lanes {
+    detail::LanesOf<W> s0, t, dt, c[3], dc[3];
+  };
+  template <int W>
+  static Lanes<W> broadcast(const Interval& i) {
+    using L = detail::LanesOf<W>;
+    return {L(i.s0), L(i.t), L(i.dt), {L(i.c[0]), L(i.c[1]), L(i.c[2])}, {L(i.dc[0]), L(i.dc[1]), L(i.dc[2])}};
   }
-  // The common case, both segments of positive length and small optical depth
-  // (attenuation()'s polynomial tiers), in SSE2 lanes with the operations of
-  // integrateIn(), so the same bits; false if a lane needs the closed forms.
-  static bool inLanes(const Pieces& p, __m128d sf, __m128d sb, __m128d L, float out0[4], float out1[4]) {
-    using detail::Lanes;
-    const Lanes len(L), dF = Lanes(sf) - p.s0, dB = Lanes(sb) - p.s0;
-    Lanes P(0.0), Q(0.0), A(0.0);
-    if (!attenuation2((p.t + p.dt * dF) * len, (p.t + p.dt * dB) * len, P, Q, A)) return false;
-    // As integrateIn(): c(sf) P + c(sb) Q with c(s) = c + dc (s - s0).
-    const Lanes w0 = P + Q, w1 = dF * P + dB * Q;
-    const __m128 r = _mm_cvtpd_ps((p.c[0] * w0 + p.dc[0] * w1).v), g = _mm_cvtpd_ps((p.c[1] * w0 + p.dc[1] * w1).v);
-    const __m128 b = _mm_cvtpd_ps((p.c[2] * w0 + p.dc[2] * w1).v), a = _mm_cvtpd_ps(A.v);
+  static Lanes<2> pair(const Interval& i0, const Interval& i1) {
+    auto two = [](double lane0, double lane1) { return detail::Lanes(_mm_set_pd(lane1, lane0)); };
+    return {two(i0.s0, i1.s0), two(i0.t, i1.t), two(i0.dt, i1.dt), {two(i0.c[0], i1.c[0]), two(i0.c[1], i1.c[1]), two(i0.c[2], i1.c[2])},
+            {two(i0.dc[0], i1.dc[0]), two(i0.dc[1], i1.dc[1]), two(i0.dc[2], i1.dc[2])}};
+  }
+  // integrateIn() lane by lane, in double: rgba (premultiplied) of W
+  // segments of positive length; false if a lane needs the closed forms.
+  template <int W>
+  static bool shade(const Lanes<W>& p, typename detail::Simd<W>::V sf, typename detail::Simd<W>::V sb,
+                    typename detail::Simd<W>::V L, detail::LanesOf<W> rgba[4]) {
+    using T = detail::LanesOf<W>;
+    const T len(L), dF = T(sf) - p.s0, dB = T(sb) - p.s0;
+    const T a = (p.t + p.dt * dF) * len, b = (p.t + p.dt * dB) * len;
+    T P(0.0), Q(0.0), A(0.0);
+    bool ok = false;
+    if constexpr (W == 2) ok = attenuation2(a, b, P, Q, A);
+#if defined(__AVX2__)
+    if constexpr (W == 4) ok = attenuation4(a, b, P, Q, A);
+#endif
+    if (!ok) return false;
+    // c(sf) P + c(sb) Q with c(s) = c + dc (s - s0).
+    const T w0 = P + Q, w1 = dF * P + dB * Q;
+    for (int k = 0; k < 3; ++k) rgba[k] = p.c[k] * w0 + p.dc[k] * w1;
+    rgba[3] = A;
+    return true;
+  }
+  // Two segments (shade) into out0 and out1.
+  static bool inLanes(const Lanes<2>& p, __m128d sf, __m128d sb, __m128d L, float out0[4], float out1[4]) {
+    detail::Lanes rgba[4] = {detail::Lanes(0.0), detail::Lanes(0.0), detail::Lanes(0.0), detail::Lanes(0.0)};
+    if (!shade(p, sf, sb, L, rgba)) return false;
+    const __m128 r = _mm_cvtpd_ps(rgba[0].v), g = _mm_cvtpd_ps(rgba[1].v);
+    const __m128 b = _mm_cvtpd_ps(rgba[2].v), a = _mm_cvtpd_ps(rgba[3].v);
     const __m128 rg = _mm_unpacklo_ps(r, g), ba = _mm_unpacklo_ps(b, a);  // r0 g0 r1 g1, b0 a0 b1 a1
     _mm_storeu_ps(out0, _mm_movelh_ps(rg, ba));
     _mm_storeu_ps(out1, _mm_movehl_ps(ba, rg));
     return true;
   }
+  std::vector<Lanes<2>> m_lanes2;  // each interval in two lanes (integrate2In)
+#endif
+#if defined(__AVX2__)
+  std::vector<Lanes<4>> m_lanes4;  // and in four (integrate4In)
 #endif
   static constexpr int kBins = 1024;
   // Any segment: split at every control point it crosses.

@@ -93,11 +93,15 @@ TEST(Attenuation, PolynomialTiersHoldUpToTheirLimits) {
       double a = lim * (t % 3 == 0 ? 1 - 1e-9 * u(rng) : u(rng)), b = lim * u(rng);
       if (t % 2) std::swap(a, b);
       long double psi = psiQuad(a, b), zeta = expl(-0.5L * (a + b));
-      auto at = attenuation(a, b);
       double scale = 0.5 * (a + b);
-      EXPECT_LT(std::fabs(at.P - double(1 - psi)), 1e-12 * scale + 2e-14) << "a=" << a << " b=" << b;
-      EXPECT_LT(std::fabs(at.Q - double(psi - zeta)), 1e-12 * scale + 2e-14) << "a=" << a << " b=" << b;
-      EXPECT_LT(std::fabs(at.A - double(1 - zeta)), 1e-14) << "a=" << a << " b=" << b;
+      // P, Q, A of this segment (from any of the forms) against quadrature.
+      auto expectExact = [&](double P, double Q, double A, const char* form) {
+        EXPECT_LT(std::fabs(P - double(1 - psi)), 1e-12 * scale + 2e-14) << form << " a=" << a << " b=" << b;
+        EXPECT_LT(std::fabs(Q - double(psi - zeta)), 1e-12 * scale + 2e-14) << form << " a=" << a << " b=" << b;
+        EXPECT_LT(std::fabs(A - double(1 - zeta)), 1e-14) << form << " a=" << a << " b=" << b;
+      };
+      auto at = attenuation(a, b);
+      expectExact(at.P, at.Q, at.A, "scalar");
 #if defined(__SSE2__)
       // The two-lane form: this segment in lane 1, a thin one in lane 0.
       using tetvr::transfer::detail::Lanes;
@@ -107,9 +111,7 @@ TEST(Attenuation, PolynomialTiersHoldUpToTheirLimits) {
       if (lanes) {
         alignas(16) double p[2], q[2], s[2];
         _mm_store_pd(p, P.v), _mm_store_pd(q, Q.v), _mm_store_pd(s, A.v);
-        EXPECT_LT(std::fabs(p[1] - double(1 - psi)), 1e-12 * scale + 2e-14) << "a=" << a << " b=" << b;
-        EXPECT_LT(std::fabs(q[1] - double(psi - zeta)), 1e-12 * scale + 2e-14) << "a=" << a << " b=" << b;
-        EXPECT_LT(std::fabs(s[1] - double(1 - zeta)), 1e-14) << "a=" << a << " b=" << b;
+        expectExact(p[1], q[1], s[1], "two lanes");
         long double psi0 = psiQuad(1e-4, 2e-4), zeta0 = expl(-0.5L * 3e-4);
         EXPECT_LT(std::fabs(p[0] - double(1 - psi0)), 2e-14);
         EXPECT_LT(std::fabs(s[0] - double(1 - zeta0)), 1e-14);
@@ -126,9 +128,7 @@ TEST(Attenuation, PolynomialTiersHoldUpToTheirLimits) {
       if (quad) {
         alignas(32) double p[4], q[4], s[4];
         _mm256_store_pd(p, P4.v), _mm256_store_pd(q, Q4.v), _mm256_store_pd(s, A4.v);
-        EXPECT_LT(std::fabs(p[2] - double(1 - psi)), 1e-12 * scale + 2e-14) << "a=" << a << " b=" << b;
-        EXPECT_LT(std::fabs(q[2] - double(psi - zeta)), 1e-12 * scale + 2e-14) << "a=" << a << " b=" << b;
-        EXPECT_LT(std::fabs(s[2] - double(1 - zeta)), 1e-14) << "a=" << a << " b=" << b;
+        expectExact(p[2], q[2], s[2], "four lanes");
         const double lane[4][2] = {{1e-4, 2e-4}, {0.5 * lim, 0.25 * lim}, {a, b}, {0.0, 1e-6}};
         for (int l : {0, 1, 3}) {
           long double psiL = psiQuad(lane[l][0], lane[l][1]), zetaL = expl(-0.5L * (lane[l][0] + lane[l][1]));
