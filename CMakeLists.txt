@@ -48,10 +48,13 @@ endif()
 add_subdirectory(bench)
 
 include(CMakePackageConfigHelpers)
-install(TARGETS tetvr tetvr_cli EXPORT tetvrTargets
+install(TARGETS tetvr tetvr_mpi tetvr_cli EXPORT tetvrTargets
         ARCHIVE DESTINATION lib RUNTIME DESTINATION bin)
 install(DIRECTORY include/tetvr DESTINATION include)
 install(EXPORT tetvrTargets NAMESPACE tetvr:: DESTINATION lib/cmake/tetvr)
 configure_package_config_file(cmake/tetvrConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/tetvrConfig.cmake INSTALL_DESTINATION lib/cmake/tetvr)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tetvrConfig.cmake DESTINATION lib/cmake/tetvr)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/tetvrConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tetvrConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/tetvrConfigVersion.cmake
+        DESTINATION lib/cmake/tetvr)

@@ -28,7 +28,8 @@ gtest_discover_tests(tetvr_regression_tests PROPERTIES LABELS regression DISCOVE
 # Tests at several rank counts, oversubscribed on a small machine.
 add_executable(tetvr_mpi_check mpi/mpi_image_check.cpp)
 target_include_directories(tetvr_mpi_check PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(tetvr_mpi_check PRIVATE tetvr tetvr_reference tetvr_warnings)
+target_link_libraries(tetvr_mpi_check PRIVATE tetvr tetvr_mpi tetvr_reference tetvr_warnings)
+target_include_directories(tetvr_mpi_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(tetvr_mpi_check PRIVATE ${TEST_DEFS})
 set(TETVR_MPI_ENV OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1)
 foreach(np 1 2 3 4 5 7 8)

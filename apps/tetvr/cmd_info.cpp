@@ -60,7 +60,7 @@ void addInfo(CLI::App& app) {
     std::cout << "  tetrahedra: " << rep.tets << " (zero-volume skipped: " << rep.zeroVolume
               << ", inverted re-oriented: " << rep.inverted << ", lower-dimensional cells skipped: " << rep.lowerDimensional
               << ")\n  rendered field: '" << rep.field << "' [" << m.scalarMin << ", " << m.scalarMax << "]"
-              << (rep.fieldFromCells ? " (cell data averaged to points)" : "") << "\n";
+              << (rep.fieldFromCells ? (rep.cellToPoint ? " (cell data averaged to points)" : " (cell data, constant per cell)") : "") << "\n";
   });
 }
 

@@ -1,20 +1,21 @@
-// tetvr render MESH: one or several views, on one process or under mpiexec.
-// Rank 0 reads the mesh and scatters it round robin; every rank renders;
-// rank 0 writes the images and the stats.
+// tetvr render MESH...: one or several views of one mesh, several fields of
+// it, or a time series (several files or a .pvd collection), on one process
+// or under mpiexec. Plain files are read by rank 0 and scattered round
+// robin; the pieces of a .pvtu are read by the ranks they belong to. Rank 0
+// writes the images and the stats. Built on the public API alone.
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <iostream>
-#include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "comm/communicator.hpp"
+#include "cli_world.hpp"
 #include "commands.hpp"
-#include "render/image_partition.hpp"
-#include "stats/frame_report.hpp"
+#include "tetvr/mesh_share.hpp"
+#include "tetvr/mpi.hpp"
 #include "tetvr/renderer.hpp"
+#include "tetvr/stats.hpp"
 
 namespace tetvr::cli {
 
@@ -32,7 +33,27 @@ void parseSize(const std::string& s, int& w, int& h) {
   if (w < 1 || h < 1 || w > 32768 || h > 32768) throw InputError("--size " + s + ": each side must lie in [1, 32768]");
 }
 
+std::vector<std::string> splitList(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
 namespace {
+
+// A library error about a setting, in the CLI's words (the flag's name).
+std::string flagMessage(std::string msg) {
+  static const std::pair<const char*, const char*> kFlags[] = {
+      {"regions", "--regions"},           {"buffer depth", "--buffer-depth"},         {"buffers", "--buffers"},
+      {"poll interval", "--poll-interval"}, {"sync interval", "--sync-interval"},     {"interleave", "--interleave"},
+      {"early termination", "--early-termination"}, {"image size", "--size"}};
+  for (auto [lib, flag] : kFlags)
+    if (msg.rfind(lib, 0) == 0) return flag + msg.substr(std::string(lib).size());
+  return msg;
+}
 
 std::string frameName(const std::string& path, int frame, int frames) {
   if (frames <= 1 || path.empty()) return path;
@@ -42,23 +63,6 @@ std::string frameName(const std::string& path, int frame, int frames) {
   auto slash = path.find_last_of('/');
   if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path + num;
   return path.substr(0, dot) + num + path.substr(dot);
-}
-
-std::string cpuModel() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-  return "unknown";
-}
-
-std::vector<std::string> splitList(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) out.push_back(item);
-  return out;
 }
 
 // Rotates the camera about the focal point around the view-up axis.
@@ -76,15 +80,21 @@ Camera orbit(const Camera& c, double angle) {
 void addRender(CLI::App& app) {
   auto* cmd = app.add_subcommand("render", "Render a mesh to images (run under mpiexec for P ranks)");
   struct Opts {
-    std::string mesh, field, tf, camera, view = "iso", size = "512x512", out = "tetvr.png", raw, stats;
-    std::string interleave = "scanline";
-    double zoom = 1.0, early = 0.999999, debugDelay = 0;
-    bool parallel = false, mergePoints = false, tfRescale = false, table = true;
+    std::vector<std::string> meshes;
+    std::string field, tf, camera, view = "iso", size = "512x512", out = "tetvr.png", raw, stats;
+    std::string interleave = "scanline", distribution = "auto";
+    double zoom = 1.0, early = 0.999999;
+    bool parallel = false, mergePoints = false, tfRescale = false, table = true, cellToPoint = false;
     int regions = 64, depth = -1, buffers = 2, poll = 16, sync = 1000, orbit = 0;
   };
   auto o = std::make_shared<Opts>();
-  cmd->add_option("mesh", o->mesh, "Mesh file (.vtk, .vtu, .off)")->required();
-  cmd->add_option("--field", o->field, "Point or cell array to render (default: the first point array)");
+  cmd->add_option("mesh", o->meshes,
+                  "Mesh file(s) (.vtk, .vtu, .pvtu, .off): several files, or a .pvd collection, are a time series")
+      ->required();
+  cmd->add_option("--field", o->field,
+                  "Point or cell array(s) to render, comma-separated (default: the first point array)");
+  cmd->add_flag("--cell-to-point", o->cellToPoint,
+                "Average a cell array onto the points (default: render cell data constant per cell)");
   cmd->add_flag("--merge-points", o->mergePoints, "Merge coincident points (makes seams interior)");
   cmd->add_option("--tf", o->tf, "Transfer function JSON (tetvr or ParaView preset format)");
   cmd->add_flag("--tf-rescale", o->tfRescale, "Map the transfer function's own range onto the field's range");
@@ -99,6 +109,9 @@ void addRender(CLI::App& app) {
   cmd->add_option("--stats", o->stats, "Stats JSON output");
   cmd->add_option("--regions", o->regions, "k-d tree regions")->capture_default_str();
   cmd->add_option("--interleave", o->interleave, "Image partition over ranks: scanline or pixel")->capture_default_str();
+  cmd->add_option("--distribution", o->distribution,
+                  "Cells over ranks: auto (round robin for a plain file, as read for pieces), round-robin or as-read")
+      ->capture_default_str();
   cmd->add_option("--buffer-depth", o->depth, "Segments per message buffer (default: 4000 / P, within [64, 4000])");
   cmd->add_option("--buffers", o->buffers, "Message buffers per destination")->capture_default_str();
   cmd->add_option("--poll-interval", o->poll, "Cells scan-converted between polls for arrived buffers")->capture_default_str();
@@ -109,64 +122,73 @@ void addRender(CLI::App& app) {
                   "Opacity at which a run hides what lies behind it (1 disables; max error 1 - value)")
       ->capture_default_str();
   cmd->add_flag("!--no-table", o->table, "Do not print the per-component time table at the end");
-  cmd->add_option("--debug-delay-us", o->debugDelay, "Testing: random delays up to this many us in sends and receives");
   cmd->callback([o] {
-    // Settings are checked on every rank alike, before any communication.
-    int W, H;
-    parseSize(o->size, W, H);
-    render::parseInterleave(o->interleave);
-    if (!(o->early > 0 && o->early <= 1)) throw InputError("--early-termination must lie in (0, 1]");
-    if (o->regions < 1) throw InputError("--regions must be at least 1");
+    Transport& world = cli::world();
+    const bool root = world.rank() == 0;
+    // Settings are checked on every rank alike, before any communication;
+    // library errors name the setting, the CLI names the flag.
+    RenderOptions ropt;
+    parseSize(o->size, ropt.width, ropt.height);
     if (o->depth != -1 && o->depth < 1) throw InputError("--buffer-depth must be at least 1");
-    if (o->buffers < 1) throw InputError("--buffers must be at least 1");
-    if (o->poll < 1) throw InputError("--poll-interval must be at least 1");
-    if (o->sync < 0) throw InputError("--sync-interval must not be negative");
+    ropt.regions = o->regions, ropt.earlyTermination = o->early, ropt.bufferDepth = o->depth > 0 ? o->depth : 0;
+    ropt.buffers = o->buffers, ropt.pollInterval = o->poll, ropt.syncInterval = o->sync;
+    try {
+      ropt.interleave = parseInterleave(o->interleave);
+      ropt.validate();
+    } catch (const InputError& e) {
+      throw InputError(flagMessage(e.what()));
+    }
+    if (o->distribution != "auto" && o->distribution != "round-robin" && o->distribution != "as-read")
+      throw InputError("--distribution '" + o->distribution + "': expected auto, round-robin or as-read");
     if (o->orbit < 0) throw InputError("--orbit must not be negative");
     auto views = splitList(o->view);
-    if (o->camera.empty())
+    if (o->camera.empty()) {
+      if (views.empty()) throw InputError("--view '" + o->view + "': no view given");
       for (auto& v : views)
         if (!isViewPreset(v)) throw InputError("unknown view '" + v + "' (expected +x, -x, +y, -y, +z, -z or iso)");
+    }
+    auto fields = splitList(o->field);
+    if (fields.empty()) fields.push_back("");
+    std::vector<std::string> steps = seriesFiles(o->meshes);
 
-    comm::Communicator comm;
-    const bool root = comm.rank() == 0;
-    TetMesh global;
-    TetrahedralizeReport rep;
-    comm::rootOrFail(comm, [&] {
-      global = loadTetMesh(o->mesh, TetrahedralizeOptions{o->field, o->mergePoints}, &rep);
-      if (rep.fieldFromCells)
-        std::cerr << "tetvr: note: cell array '" << rep.field << "' converted to point data by averaging\n";
-      if (rep.fieldIsMagnitude) std::cerr << "tetvr: note: vector array '" << rep.field << "' rendered as its magnitude\n";
-    });
-    size_t cells = global.cells.size();
-    comm::DistributionReport dist;
-    TetMesh local = comm::distributeMesh(&global, comm, &dist);
-    RenderOptions ropt;
-    ropt.width = W, ropt.height = H, ropt.regions = o->regions, ropt.earlyTermination = o->early;
-    ropt.interleave = o->interleave, ropt.bufferDepth = o->depth > 0 ? o->depth : 0, ropt.buffers = o->buffers;
-    ropt.pollInterval = o->poll, ropt.syncInterval = o->sync, ropt.debugDelayUs = o->debugDelay;
-    double tSetup = comm.wtime();
-    Renderer renderer(std::move(local), ropt, &comm);
-    tSetup = comm.wtime() - tSetup;
-    Bounds b = renderer.bounds();
-    double smin = renderer.mesh().scalarMin, smax = renderer.mesh().scalarMax;
+    ReadOptions rd;
+    rd.tetrahedralize = TetrahedralizeOptions{fields[0], o->mergePoints, o->cellToPoint};
+    rd.keepGrids = fields.size() > 1;
+    MeshShare share = readMeshShare(steps[0], rd, world);
+    if (root) {
+      if (share.report.fieldFromCells)
+        std::cerr << "tetvr: note: cell array '" << share.report.field << "' rendered "
+                  << (share.report.cellToPoint ? "averaged onto the points\n" : "constant per cell\n");
+      if (share.report.fieldIsMagnitude)
+        std::cerr << "tetvr: note: vector array '" << share.report.field << "' rendered as its magnitude\n";
+    }
+    ropt.distribution = o->distribution == "round-robin" ? Distribution::RoundRobin
+                        : o->distribution == "as-read"   ? Distribution::AsGiven
+                                                         : share.distribution;
+    auto renderer = std::make_unique<Renderer>(share.part(), ropt, &world);
+    const SetupStats setup = renderer->setupStats();
+    if (!rd.keepGrids) share = MeshShare{};  // the renderer holds what it needs
+    const Bounds b = renderer->bounds();
 
-    TransferFunction tf;
     Camera base;
-    comm::rootOrFail(comm, [&] {
-      tf = o->tf.empty() ? defaultTransferFunction(smin, smax, b.diagonal()) : loadTransferFunction(o->tf);
+    TransferFunction userTf;
+    rootOrFail(world, [&] {
+      if (!o->tf.empty()) userTf = loadTransferFunction(o->tf);
       if (!o->camera.empty()) base = loadCamera(o->camera);
     });
     // Every rank needs the same TF and cameras: rank 0 parsed them; share as JSON.
-    std::string tfj = comm.broadcastString(root ? tf.toJson().dump() : "", 0);
-    tf = parseTransferFunction(tfj, "transfer function");
-    if (o->tfRescale) tf.rescale(smin, smax);
-    if (tf.unitDistance <= 0) tf.unitDistance = b.diagonal() / 10.0;
+    if (!o->tf.empty()) userTf = parseTransferFunction(world.broadcastString(root ? userTf.toJson().dump() : "", 0), "transfer function");
+    auto tfFor = [&](double smin, double smax) {
+      TransferFunction tf = o->tf.empty() ? defaultTransferFunction(smin, smax, b.diagonal()) : userTf;
+      if (o->tfRescale) tf.rescale(smin, smax);
+      if (tf.unitDistance <= 0) tf.unitDistance = b.diagonal() / 10.0;
+      return tf;
+    };
     std::vector<Camera> cams;
     if (!o->camera.empty()) {
-      base = parseCamera(comm.broadcastString(root ? base.toJson().dump() : "", 0), "camera");
-      cams.push_back(base);
+      cams.push_back(parseCamera(world.broadcastString(root ? base.toJson().dump() : "", 0), "camera"));
     } else {
-      for (auto& v : views) cams.push_back(presetCamera(v, b, o->parallel, double(W) / H));
+      for (auto& v : views) cams.push_back(presetCamera(v, b, o->parallel, double(ropt.width) / ropt.height));
     }
     for (auto& c : cams)
       if (o->zoom != 1.0) c.zoom(o->zoom);
@@ -176,77 +198,83 @@ void addRender(CLI::App& app) {
       for (int f = 0; f < o->orbit; ++f) cams.push_back(orbit(start, 2 * M_PI * f / o->orbit));
     }
 
-    nlohmann::json frames = nlohmann::json::array();
-    std::vector<std::vector<FrameStats>> allStats;
-    double total = 0;
+    const int nFrames = int(steps.size() * fields.size() * cams.size());
+    StatsRecorder rec;
+    nlohmann::json stepJson = nlohmann::json::array();
+    std::vector<TransferFunction> tfs(fields.size());
     const bool tty = root && isatty(2);
-    for (size_t f = 0; f < cams.size(); ++f) {
-      FrameStats st;
-      Image img = renderer.render(cams[f], tf, &st);
-      // Every rank's components and counters, gathered on rank 0.
-      double packed[stats::kPackedFrameStats] = {};
-      stats::packFrameStats(st, packed);
-      auto all = comm.gather(packed, 0);
-      if (root) {
-        int n = int(cams.size());
-        if (!o->out.empty()) writePng(frameName(o->out, int(f), n), img, tf.background);
-        if (!o->raw.empty()) writeNpy(frameName(o->raw, int(f), n), img);
-        std::vector<FrameStats> ranks;
-        nlohmann::json rj = nlohmann::json::array();
-        double wall = 0;
-        for (int r = 0; r < comm.size(); ++r) {
-          ranks.push_back(stats::unpackFrameStats(&all[size_t(r) * stats::kPackedFrameStats]));
-          rj.push_back(stats::frameStatsJson(ranks.back(), r));
-          wall = std::max(wall, ranks.back().seconds);
-        }
-        total += wall;
-        allStats.push_back(ranks);
-        frames.push_back({{"frame", f}, {"camera", cams[f].toJson()}, {"time_s", wall},
-                          {"segments", st.totalSegments}, {"segments_sent", st.totalSent},
-                          {"segments_received", st.totalReceived}, {"peak_unmerged_runs_max", st.maxPeakRuns},
-                          {"ranks", rj}});
-        if (tty)
-          std::cerr << "\rtetvr: frame " << f + 1 << "/" << cams.size() << ", " << double(f + 1) / total
-                    << " frames/s, " << double(cams.size() - f - 1) * total / double(f + 1) << " s left   " << std::flush;
+    int frame = 0;
+    for (size_t s = 0; s < steps.size(); ++s) {
+      double tRead = 0, tSet = 0;
+      if (s > 0) {  // a time step: new values for the same cells
+        double t0 = world.wtime();
+        share = readMeshShare(steps[s], rd, world);
+        tRead = world.wtime() - t0;
+        t0 = world.wtime();
+        renderer->setScalars(share.part());
+        tSet = world.wtime() - t0;
+        if (!rd.keepGrids) share = MeshShare{};
       }
+      for (size_t fi = 0; fi < fields.size(); ++fi) {
+        if (fi > 0) {  // another field of the same mesh
+          double t0 = world.wtime();
+          TetMesh values;
+          allOrFail(world, [&] {
+            values = share.field(TetrahedralizeOptions{fields[fi], o->mergePoints, o->cellToPoint});
+          });
+          MeshShare v;
+          v.mesh = std::move(values);
+          v.path = steps[s];
+          v.mesh.field = world.broadcastString(v.mesh.field, 0);
+          renderer->setScalars(v.part());
+          tSet += world.wtime() - t0;
+        }
+        // One TF per field, from the first step (frames comparable over time).
+        if (s == 0) tfs[fi] = tfFor(renderer->scalarMin(), renderer->scalarMax());
+        const TransferFunction& tf = tfs[fi];
+        for (size_t c = 0; c < cams.size(); ++c, ++frame) {
+          FrameStats st;
+          Image img = renderer->render(cams[c], tf, &st);
+          rec.addFrame(world, st, {{"camera", cams[c].toJson()}, {"step", s}, {"field", renderer->field()}});
+          if (root) {
+            if (!o->out.empty()) writePng(frameName(o->out, frame, nFrames), img, tf.background);
+            if (!o->raw.empty()) writeNpy(frameName(o->raw, frame, nFrames), img);
+            if (tty)
+              std::cerr << "\rtetvr: frame " << frame + 1 << "/" << nFrames << ", " << double(frame + 1) / rec.seconds()
+                        << " frames/s   " << std::flush;
+          }
+        }
+      }
+      stepJson.push_back({{"file", steps[s]}, {"read_s", tRead}, {"set_scalars_s", tSet}});
     }
     if (tty) std::cerr << "\n";
-    char host[256] = "";
-    gethostname(host, sizeof host - 1);
-    double hh = double(std::hash<std::string>{}(host) % (uint64_t(1) << 52));
-    auto hostHashes = comm.gather(std::span<const double>(&hh, 1), 0);
-    std::sort(hostHashes.begin(), hostHashes.end());
-    size_t hosts = size_t(std::unique(hostHashes.begin(), hostHashes.end()) - hostHashes.begin());
+    rec.addRanks(world);
     if (root && !o->stats.empty()) {
-      nlohmann::json j;
-      j["schema"] = "tetvr-stats/1";
-      j["mesh"] = o->mesh;
-      j["field"] = rep.field;
-      j["cells"] = cells;
-      j["input_cells"] = rep.inputCells;
-      j["skipped_cells"] = {{"zero_volume", rep.zeroVolume}, {"lower_dimensional", rep.lowerDimensional}};
-      j["inverted_cells"] = rep.inverted;
-      j["merged_points"] = rep.mergedPoints;
-      j["settings"] = {{"image", {W, H}}, {"regions", o->regions}, {"interleave", o->interleave},
-                       {"buffer_depth", o->depth > 0 ? o->depth : std::clamp(4000 / comm.size(), 64, 4000)}, {"buffers", o->buffers}, {"poll_interval", o->poll}, {"sync_interval", o->sync},
-                       {"early_termination", o->early}};
-      j["machine"] = {{"ranks", comm.size()}, {"hosts", hosts}, {"host", host}, {"mpi", comm::mpiLibraryVersion()},
-                      {"cpu", cpuModel()}};
-      j["distribution"] = {{"bytes_sent_by_rank0", dist.bytesSentTotal}, {"seconds", dist.seconds},
-                           {"bytes_per_cell", cells ? double(dist.bytesSentTotal + dist.bytesReceived) / double(cells) : 0}};
-      j["setup_s"] = tSetup;
-      j["transfer_function"] = tf.toJson();
-      j["frames"] = frames;
-      j["time_s"] = total;
-      j["peak_memory_bytes_rank0"] = peakResidentBytes();
-      std::ofstream out(o->stats);
-      if (!out) throw InputError(o->stats + ": cannot write stats");
-      out << j.dump(2) << "\n";
+      nlohmann::json info;
+      info["mesh"] = steps[0];
+      info["field"] = renderer->field();
+      info["cells"] = setup.totalCells;
+      info["input_cells"] = setup.inputCells;
+      info["skipped_cells"] = {{"zero_volume", setup.zeroVolume}};
+      info["inverted_cells"] = setup.inverted;
+      info["settings"] = settingsJson(renderer->options(), world.size());
+      info["machine"] = {{"mpi", mpiLibraryVersion()}};
+      info["distribution"] = {{"bytes_received_rank0", setup.bytesReceived}, {"seconds", setup.seconds}};
+      info["setup_s"] = setup.seconds;
+      info["transfer_function"] = tfs[0].toJson();
+      if (steps.size() > 1) info["steps"] = stepJson;
+      rec.write(o->stats, info);
     }
     if (root) {
-      if (o->table) std::cerr << stats::breakdownTable(allStats);
-      std::cerr << "tetvr: " << cells << " cells on " << comm.size() << " rank(s), " << cams.size() << " frame(s), "
-                << total / double(cams.size()) << " s per frame\n";
+      if (o->table) std::cerr << rec.table();
+      std::cerr << "tetvr: " << setup.totalCells << " cells on " << world.size() << " rank(s), " << nFrames
+                << " frame(s), " << rec.seconds() / double(nFrames) << " s per frame\n";
+      if (steps.size() > 1) {
+        double r = 0, st = 0;
+        for (size_t s = 1; s < steps.size(); ++s) r += stepJson[s]["read_s"].get<double>(), st += stepJson[s]["set_scalars_s"].get<double>();
+        std::cerr << "tetvr: per time step beyond its frames: " << r / double(steps.size() - 1) << " s reading, "
+                  << st / double(steps.size() - 1) << " s setting the scalars\n";
+      }
     }
   });
 }

@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "render/scale_model.hpp"
+#include "tetvr/scale_model.hpp"
 
 namespace tetvr::cli {
 
@@ -32,7 +32,7 @@ void addSimulate(CLI::App& app) {
     int W, H;
     parseSize(o->size, W, H);
     std::vector<int> Ps;
-    std::vector<render::Interleave> modes;
+    std::vector<Interleave> modes;
     {
       std::stringstream ss(o->ranks);
       std::string t;
@@ -46,14 +46,14 @@ void addSimulate(CLI::App& app) {
         Ps.push_back(p);
       }
       std::stringstream si(o->interleave);
-      while (std::getline(si, t, ',')) modes.push_back(render::parseInterleave(t));
+      while (std::getline(si, t, ',')) modes.push_back(parseInterleave(t));
     }
     if (o->depth < 0) throw InputError("--buffer-depth must be at least 1");
     TetMesh mesh = loadTetMesh(o->mesh, {o->field, o->mergePoints});
     Bounds b = mesh.bounds();
     TransferFunction tf = defaultTransferFunction(mesh.scalarMin, mesh.scalarMax, b.diagonal());
     Camera cam = presetCamera(o->view, b, o->parallel, double(W) / H);
-    render::ScaleModel model(mesh, cam, tf, W, H);
+    ScaleModel model(mesh, cam, tf, W, H);
     std::printf("%s: %zu cells, view %s, %dx%d: %llu segments per frame\n", o->mesh.c_str(), mesh.cells.size(),
                 o->view.c_str(), W, H, (unsigned long long)model.totalSegments());
     std::printf("%8s %-9s %6s %12s %12s %14s %14s %12s\n", "ranks", "interleave", "depth", "scan imbal.",
@@ -62,14 +62,14 @@ void addSimulate(CLI::App& app) {
     for (int P : Ps)
       for (auto mode : modes) {
         auto r = model.predict(P, mode, o->depth);
-        std::printf("%8d %-9s %6d %12.3f %12.3f %14.3f %14.3f %12.1f\n", P, render::interleaveName(mode), r.depth,
+        std::printf("%8d %-9s %6d %12.3f %12.3f %14.3f %14.3f %12.1f\n", P, interleaveName(mode), r.depth,
                     r.scanImbalance, r.mergeImbalance, r.meanBytesSent / 1e6, r.maxBytesSent / 1e6, r.meanMessages);
         if (!o->json.empty()) {
           nlohmann::json ranks = nlohmann::json::array();
           for (auto& q : r.perRank)
             ranks.push_back({{"cells", q.cells}, {"segments_generated", q.segments}, {"segments_merged_in", q.mergedIn},
                              {"segments_sent", q.sent}, {"messages_sent", q.messages}, {"bytes_sent", q.bytesSent}});
-          out.push_back({{"ranks", P}, {"interleave", render::interleaveName(mode)}, {"buffer_depth", r.depth},
+          out.push_back({{"ranks", P}, {"interleave", interleaveName(mode)}, {"buffer_depth", r.depth},
                          {"scan_imbalance", r.scanImbalance}, {"merge_imbalance", r.mergeImbalance},
                          {"per_rank", ranks}});
         }

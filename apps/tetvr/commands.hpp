@@ -10,8 +10,11 @@ void addGenerate(CLI::App& app);
 void addDiff(CLI::App& app);
 void addSimulate(CLI::App& app);
 void addPlot(CLI::App& app);
+void addSplit(CLI::App& app);
 
 // Parses "WxH".
 void parseSize(const std::string& s, int& w, int& h);
+// "a,b,c" -> {a, b, c} (empty items dropped).
+std::vector<std::string> splitList(const std::string& s);
 
 }  // namespace tetvr::cli

@@ -3,38 +3,71 @@
 
 #include <iostream>
 
-#include "comm/communicator.hpp"
+#include "cli_world.hpp"
 #include "commands.hpp"
+#include "tetvr/mpi.hpp"
 #include "tetvr/types.hpp"
 
-int main(int argc, char** argv) {
-  tetvr::comm::MpiSession mpi(&argc, &argv);
-  tetvr::comm::Communicator world;
-  CLI::App app{"tetvr: exact cell-projection volume rendering of unstructured tetrahedral meshes"};
-  app.require_subcommand(1);
-  tetvr::cli::addRender(app);
-  tetvr::cli::addInfo(app);
-  tetvr::cli::addGenerate(app);
-  tetvr::cli::addDiff(app);
-  tetvr::cli::addSimulate(app);
-  tetvr::cli::addPlot(app);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return world.rank() == 0 ? app.exit(e) : (e.get_exit_code());
-  } catch (const tetvr::InputError& e) {
-    // Input errors are raised alike on every rank (settings) or broadcast from
-    // rank 0 (files): every rank exits cleanly, rank 0 says why.
-    if (world.rank() == 0) std::cerr << "tetvr: error: " << e.what() << "\n";
-    return 2;
-  } catch (const std::bad_alloc&) {
-    std::cerr << "tetvr: error: out of memory (rank " << world.rank() << ")\n";
-    if (world.size() > 1) MPI_Abort(MPI_COMM_WORLD, 3);
-    return 3;
-  } catch (const std::exception& e) {
-    std::cerr << "tetvr: error: " << e.what() << " (rank " << world.rank() << ")\n";
-    if (world.size() > 1) MPI_Abort(MPI_COMM_WORLD, 1);
-    return 1;
+namespace tetvr::cli {
+namespace {
+Transport* g_world = nullptr;
+}
+Transport& world() { return *g_world; }
+}  // namespace tetvr::cli
+
+namespace {
+// MPI_Init / MPI_Finalize around the program.
+struct MpiSession {
+  MpiSession(int* argc, char*** argv) {
+    int done = 0;
+    MPI_Initialized(&done);
+    if (!done) MPI_Init(argc, argv);
   }
-  return 0;
+  ~MpiSession() {
+    int fin = 0;
+    MPI_Finalized(&fin);
+    if (!fin) MPI_Finalize();
+  }
+};
+}  // namespace
+
+int main(int argc, char** argv) {
+  MpiSession mpi(&argc, &argv);
+  int rank = 0, size = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  int code = 0;
+  {
+    auto world = tetvr::makeMpiTransport(MPI_COMM_WORLD);
+    tetvr::cli::g_world = world.get();
+    CLI::App app{"tetvr: exact cell-projection volume rendering of unstructured tetrahedral meshes"};
+    app.require_subcommand(1);
+    tetvr::cli::addRender(app);
+    tetvr::cli::addInfo(app);
+    tetvr::cli::addGenerate(app);
+    tetvr::cli::addDiff(app);
+    tetvr::cli::addSimulate(app);
+    tetvr::cli::addPlot(app);
+    tetvr::cli::addSplit(app);
+    try {
+      app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+      code = rank == 0 ? app.exit(e) : e.get_exit_code();
+    } catch (const tetvr::InputError& e) {
+      // Input errors are raised alike on every rank (settings) or shared by
+      // the rank that met them (files): every rank exits cleanly, rank 0 says why.
+      if (rank == 0) std::cerr << "tetvr: error: " << e.what() << "\n";
+      code = 2;
+    } catch (const std::bad_alloc&) {
+      std::cerr << "tetvr: error: out of memory (rank " << rank << ")\n";
+      if (size > 1) MPI_Abort(MPI_COMM_WORLD, 3);
+      code = 3;
+    } catch (const std::exception& e) {
+      std::cerr << "tetvr: error: " << e.what() << " (rank " << rank << ")\n";
+      if (size > 1) MPI_Abort(MPI_COMM_WORLD, 1);
+      code = 1;
+    }
+    tetvr::cli::g_world = nullptr;
+  }
+  return code;
 }

@@ -49,6 +49,9 @@ struct UnstructuredGrid {
 struct TetMesh {
   std::vector<Node> nodes;
   std::vector<Cell> cells;
+  // Cell data: one value per cell, rendered piecewise constant (the nodes'
+  // scalars are then unused). Empty for point data.
+  std::vector<float> cellScalars;
   std::string field;           // name of the scalar in Node::s
   double scalarMin = 0, scalarMax = 0;
   Bounds bounds() const;
@@ -57,6 +60,7 @@ struct TetMesh {
 struct TetrahedralizeOptions {
   std::string field;          // point (or cell) array to render; empty: the first
   bool mergePoints = false;   // merge coincident points before splitting cells
+  bool cellToPoint = false;   // average a cell array onto the points (default: render it per cell, constant)
 };
 
 struct TetrahedralizeReport {
@@ -68,7 +72,8 @@ struct TetrahedralizeReport {
   size_t lowerDimensional = 0;       // 0D/1D/2D cells, skipped
   size_t mergedPoints = 0;
   std::string field;
-  bool fieldFromCells = false;       // cell data averaged onto points
+  bool fieldFromCells = false;       // the field is a cell array
+  bool cellToPoint = false;          // ... averaged onto the points (TetrahedralizeOptions::cellToPoint)
   bool fieldIsMagnitude = false;     // a vector array rendered as its magnitude
 };
 
@@ -78,6 +83,34 @@ UnstructuredGrid readMesh(const std::string& path);
 UnstructuredGrid readVtkLegacy(const std::string& path);
 UnstructuredGrid readVtu(const std::string& path);
 UnstructuredGrid readOff(const std::string& path);
+// Pieces [first, first + count) of a .vtu (count < 0: all); `pieces` gets the file's piece count.
+UnstructuredGrid readVtuPieces(const std::string& path, int first, int count, int* pieces = nullptr);
+
+// A parallel VTU (.pvtu): its piece files (paths relative to the .pvtu made
+// absolute) and the point and cell arrays it declares.
+struct PvtuIndex {
+  std::vector<std::string> pieces;
+  std::vector<std::string> pointArrays, cellArrays;
+  std::string globalIds;  // the point array PPointData names as GlobalIds, if any
+};
+PvtuIndex readPvtuIndex(const std::string& path);
+// All pieces of a .pvtu as one grid (one process); points with the same
+// global id (the pieces' shared points) become one, in global id order.
+UnstructuredGrid readPvtu(const std::string& path);
+// A .pvd collection's files in time-step order (paths made absolute).
+std::vector<std::string> readPvdFiles(const std::string& path);
+
+// Writes any grid as VTK XML (.vtu, appended raw, zlib), every array in
+// double precision; `globalIds` (optional, one per point) as the point array
+// "GlobalNodeIds", flagged GlobalIds.
+void writeGridVtu(const std::string& path, const UnstructuredGrid& grid, const std::vector<int64_t>* globalIds = nullptr);
+
+// Splits a grid into `pieces` .vtu files and a .pvtu that lists them
+// (`tetvr split`): slabs of equal cell counts along the longest axis (by cell
+// centroid), or round robin (cell i to piece i mod N). Each piece holds its
+// cells, the points they use, every array, and the points' global ids.
+enum class SplitMode { Slabs, RoundRobin };
+void writePvtu(const std::string& pvtuPath, const UnstructuredGrid& grid, int pieces, SplitMode mode);
 
 // Splits every 3D cell into tetrahedra conformingly, picks the scalar, merges
 // points if asked, skips zero-volume tets and re-orients inverted ones.

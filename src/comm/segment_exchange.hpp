@@ -15,7 +15,7 @@
 // that had matched). Waits back off with short sleeps instead of spinning, so
 // oversubscribed runs stay fast.
 //
-// This header does not include <mpi.h>.
+// The exchange talks to the other ranks only through a Transport.
 #pragma once
 #include <cstdint>
 #include <functional>
@@ -26,17 +26,14 @@
 #endif
 
 #include "stats/timeline.hpp"
+#include "tetvr/transport.hpp"
 #include "tetvr/types.hpp"
 
 namespace tetvr::comm {
 
-class Communicator;
-
 struct ExchangeOptions {
-  int depth = 400;           // segments per buffer
-  int buffers = 2;           // buffers per destination
-  double debugDelayUs = 0;   // tests: random delay before sends and after receives
-  unsigned seed = 1;
+  int depth = 400;  // segments per buffer
+  int buffers = 2;  // buffers per destination
 };
 
 struct ExchangeCounters {
@@ -52,7 +49,7 @@ class SegmentExchange {
   // `deliver` takes the segments of each arrived buffer; `drain` (optional)
   // is called inside the waits after buffers arrived, to merge what can be
   // merged meanwhile (charged to t_merge).
-  SegmentExchange(Communicator& comm, const ExchangeOptions& options, Deliver deliver, Drain drain = {});
+  SegmentExchange(Transport& transport, const ExchangeOptions& options, Deliver deliver, Drain drain = {});
   ~SegmentExchange();
   SegmentExchange(const SegmentExchange&) = delete;
   SegmentExchange& operator=(const SegmentExchange&) = delete;

@@ -9,6 +9,7 @@
 #include <iostream>
 #include <unordered_map>
 
+#include "mesh/orientation.hpp"
 #include "tetvr/mesh.hpp"
 
 namespace tetvr {
@@ -85,6 +86,7 @@ TetMesh tetrahedralize(const UnstructuredGrid& g, const TetrahedralizeOptions& o
     fromCells = true;
   }
   std::vector<double> scalar(np, 0.0);
+  std::vector<double> cellValue;  // cell data rendered as it is (piecewise constant)
   if (arr) {
     r.field = arr->name;
     r.fieldIsMagnitude = arr->components > 1;
@@ -102,7 +104,11 @@ TetMesh tetrahedralize(const UnstructuredGrid& g, const TetrahedralizeOptions& o
              std::to_string(t));
     if (!fromCells) {
       for (size_t i = 0; i < np; ++i) scalar[i] = value(i);
+    } else if (!opt.cellToPoint) {
+      cellValue.resize(nc);
+      for (size_t c = 0; c < nc; ++c) cellValue[c] = value(c);
     } else {
+      r.cellToPoint = true;
       std::vector<uint32_t> count(np, 0);
       for (size_t c = 0; c < nc; ++c)
         for (int64_t k = g.offsets[c]; k < g.offsets[c + 1]; ++k) {
@@ -162,26 +168,22 @@ TetMesh tetrahedralize(const UnstructuredGrid& g, const TetrahedralizeOptions& o
   }
 
   // --- cells -------------------------------------------------------------------
+  size_t parent = 0;  // the input cell being split
   auto emit = [&](Tet4 t, bool inputTet) {
-    Vec3 p[4];
-    for (int k = 0; k < 4; ++k) p[k] = Vec3(m.nodes[t.v[k]].x, m.nodes[t.v[k]].y, m.nodes[t.v[k]].z);
-    double det = dot(cross(p[1] - p[0], p[2] - p[0]), p[3] - p[0]);
-    double l2 = 0;
-    for (int a = 0; a < 4; ++a)
-      for (int b = a + 1; b < 4; ++b) l2 = std::max(l2, dot(p[b] - p[a], p[b] - p[a]));
-    if (!(std::fabs(det) > 1e-10 * l2 * std::sqrt(l2))) {
-      ++r.zeroVolume;
-      return;
+    Cell cell{{t.v[0], t.v[1], t.v[2], t.v[3]}};
+    switch (mesh::orient(m.nodes.data(), cell)) {
+      case mesh::Orientation::ZeroVolume: ++r.zeroVolume; return;
+      case mesh::Orientation::Inverted: r.inverted += inputTet; break;
+      case mesh::Orientation::Positive: break;
     }
-    if (det < 0) {
-      std::swap(t.v[1], t.v[2]);
-      if (inputTet) ++r.inverted;
-    }
-    m.cells.push_back(Cell{{t.v[0], t.v[1], t.v[2], t.v[3]}});
+    m.cells.push_back(cell);
+    // Each tetrahedron of a split cell carries its cell's value.
+    if (!cellValue.empty()) m.cellScalars.push_back(float(cellValue[parent]));
   };
   m.cells.reserve(nc);
   uint32_t v[8];
   for (size_t c = 0; c < nc; ++c) {
+    parent = c;
     int type = g.types[c];
     ++r.cellTypes[type];
     const int64_t* ids = g.connectivity.data() + g.offsets[c];
@@ -229,11 +231,16 @@ TetMesh tetrahedralize(const UnstructuredGrid& g, const TetrahedralizeOptions& o
   if (m.cells.empty()) fail("no 3D cells with non-zero volume: nothing to render");
   m.scalarMin = 1e300;
   m.scalarMax = -1e300;
-  for (auto& cell : m.cells)
-    for (uint32_t i : cell.v) {
-      m.scalarMin = std::min(m.scalarMin, double(m.nodes[i].s));
-      m.scalarMax = std::max(m.scalarMax, double(m.nodes[i].s));
-    }
+  auto extend = [&](float s) {
+    m.scalarMin = std::min(m.scalarMin, double(s));
+    m.scalarMax = std::max(m.scalarMax, double(s));
+  };
+  if (!m.cellScalars.empty()) {
+    for (float s : m.cellScalars) extend(s);
+  } else {
+    for (auto& cell : m.cells)
+      for (uint32_t i : cell.v) extend(m.nodes[i].s);
+  }
   return m;
 }
 

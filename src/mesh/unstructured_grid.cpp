@@ -67,8 +67,9 @@ UnstructuredGrid readMesh(const std::string& path) {
   for (auto& c : ext) c = char(std::tolower(c));
   if (ext == ".vtk") return readVtkLegacy(path);
   if (ext == ".vtu") return readVtu(path);
+  if (ext == ".pvtu") return readPvtu(path);
   if (ext == ".off") return readOff(path);
-  throw InputError(path + ": unknown mesh format '" + ext + "' (expected .vtk, .vtu or .off)");
+  throw InputError(path + ": unknown mesh format '" + ext + "' (expected .vtk, .vtu, .pvtu or .off)");
 }
 
 TetMesh loadTetMesh(const std::string& path, const TetrahedralizeOptions& options, TetrahedralizeReport* report) {

@@ -68,7 +68,8 @@ class VtuParser {
  public:
   explicit VtuParser(const std::string& path) : m_fail{path}, m_path(path) {}
 
-  UnstructuredGrid parse() {
+  // Pieces [first, first + count) only (count < 0: all); `pieces` gets how many the file has.
+  UnstructuredGrid parse(int first = 0, int count = -1, int* pieces = nullptr) {
     std::string text = mesh::readFileBytes(m_path);
     // Raw appended data is not XML: cut it out before parsing.
     size_t app = text.find("<AppendedData");
@@ -110,12 +111,13 @@ class VtuParser {
     g.source = m_path;
     auto grid = root.child("UnstructuredGrid");
     if (!grid) m_fail("no <UnstructuredGrid> element");
-    int pieces = 0;
+    int n = 0;
     for (auto piece : grid.children("Piece")) {
-      ++pieces;
-      readPiece(piece, g);
+      if (n >= first && (count < 0 || n < first + count)) readPiece(piece, g);
+      ++n;
     }
-    if (!pieces) m_fail("no <Piece> element");
+    if (!n) m_fail("no <Piece> element");
+    if (pieces) *pieces = n;
     return g;
   }
 
@@ -312,6 +314,12 @@ class VtuParser {
 
 UnstructuredGrid readVtu(const std::string& path) {
   UnstructuredGrid g = VtuParser(path).parse();
+  g.validate();
+  return g;
+}
+
+UnstructuredGrid readVtuPieces(const std::string& path, int first, int count, int* pieces) {
+  UnstructuredGrid g = VtuParser(path).parse(first, count, pieces);
   g.validate();
   return g;
 }

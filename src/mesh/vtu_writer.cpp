@@ -1,5 +1,5 @@
-// Writes a TetMesh as a VTK XML UnstructuredGrid with appended raw data,
-// optionally zlib-compressed (one block per array), UInt64 headers.
+// Writes VTK XML UnstructuredGrids with appended raw data, optionally
+// zlib-compressed (one block per array), UInt64 headers.
 #include <zlib.h>
 
 #include <fstream>
@@ -7,18 +7,65 @@
 #include "tetvr/mesh.hpp"
 
 namespace tetvr {
+namespace {
+
+class VtuWriter {
+ public:
+  template <class T>
+  void add(const std::string& section, const std::string& type, const std::string& name, int comps,
+           const std::vector<T>& v) {
+    m_arrays.push_back({section, "<DataArray type=\"" + type + "\" Name=\"" + name + "\" NumberOfComponents=\"" +
+                                     std::to_string(comps) + "\" format=\"appended\" offset=\"",
+                        std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T))});
+  }
+  void write(const std::string& path, size_t np, size_t nc, bool compress, const std::string& pointAttrs) {
+    std::string appended;
+    std::vector<size_t> offsets;
+    for (auto& a : m_arrays) {
+      offsets.push_back(appended.size());
+      uint64_t n = a.bytes.size();
+      if (!compress) {
+        appended.append(reinterpret_cast<const char*>(&n), 8);
+        appended += a.bytes;
+        continue;
+      }
+      uLongf cap = compressBound(uLong(n));
+      std::string z(cap, '\0');
+      if (compress2(reinterpret_cast<Bytef*>(z.data()), &cap, reinterpret_cast<const Bytef*>(a.bytes.data()), uLong(n),
+                    6) != Z_OK)
+        throw std::runtime_error(path + ": zlib compression failed");
+      z.resize(cap);
+      uint64_t head[4] = {1, n, n, uint64_t(cap)};
+      appended.append(reinterpret_cast<const char*>(head), sizeof head);
+      appended += z;
+    }
+    std::ofstream out(path, std::ios::binary);
+    if (!out) throw InputError(path + ": cannot write file");
+    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" "
+           "header_type=\"UInt64\""
+        << (compress ? " compressor=\"vtkZLibDataCompressor\"" : "") << ">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\""
+        << np << "\" NumberOfCells=\"" << nc << "\">\n";
+    for (const char* sec : {"Points", "Cells", "PointData", "CellData"}) {
+      out << "<" << sec << (std::string(sec) == "PointData" ? pointAttrs : "") << ">\n";
+      for (size_t i = 0; i < m_arrays.size(); ++i)
+        if (m_arrays[i].section == sec) out << m_arrays[i].xml << offsets[i] << "\"/>\n";
+      out << "</" << sec << ">\n";
+    }
+    out << "</Piece>\n</UnstructuredGrid>\n<AppendedData encoding=\"raw\">\n_" << appended << "\n</AppendedData>\n</VTKFile>\n";
+    out.flush();
+    if (!out) throw InputError(path + ": write failed");
+  }
+
+ private:
+  struct Array {
+    std::string section, xml, bytes;
+  };
+  std::vector<Array> m_arrays;
+};
+
+}  // namespace
 
 void writeVtu(const std::string& path, const TetMesh& mesh, bool compress) {
-  struct Array {
-    std::string xml;
-    std::string bytes;
-  };
-  std::vector<Array> arrays;
-  auto add = [&](const std::string& type, const std::string& name, int comps, const void* data, size_t n) {
-    arrays.push_back({"<DataArray type=\"" + type + "\" Name=\"" + name + "\" NumberOfComponents=\"" +
-                          std::to_string(comps) + "\" format=\"appended\" offset=\"",
-                      std::string(static_cast<const char*>(data), n)});
-  };
   size_t np = mesh.nodes.size(), nc = mesh.cells.size();
   std::vector<float> pts(np * 3), sc(np);
   for (size_t i = 0; i < np; ++i) {
@@ -30,45 +77,31 @@ void writeVtu(const std::string& path, const TetMesh& mesh, bool compress) {
   std::vector<int64_t> conn(nc * 4), offs(nc);
   std::vector<uint8_t> types(nc, 10);
   for (size_t c = 0; c < nc; ++c) {
-    for (int k = 0; k < 4; ++k) conn[4 * c + k] = mesh.cells[c].v[k];
+    for (int k = 0; k < 4; ++k) conn[4 * c + size_t(k)] = mesh.cells[c].v[k];
     offs[c] = int64_t(4 * (c + 1));
   }
-  add("Float32", "Points", 3, pts.data(), pts.size() * 4);
-  add("Int64", "connectivity", 1, conn.data(), conn.size() * 8);
-  add("Int64", "offsets", 1, offs.data(), offs.size() * 8);
-  add("UInt8", "types", 1, types.data(), types.size());
-  add("Float32", mesh.field.empty() ? "scalar" : mesh.field, 1, sc.data(), sc.size() * 4);
+  const std::string name = mesh.field.empty() ? "scalar" : mesh.field;
+  VtuWriter w;
+  w.add("Points", "Float32", "Points", 3, pts);
+  w.add("Cells", "Int64", "connectivity", 1, conn);
+  w.add("Cells", "Int64", "offsets", 1, offs);
+  w.add("Cells", "UInt8", "types", 1, types);
+  if (mesh.cellScalars.empty()) w.add("PointData", "Float32", name, 1, sc);
+  else w.add("CellData", "Float32", name, 1, mesh.cellScalars);
+  w.write(path, np, nc, compress, mesh.cellScalars.empty() ? " Scalars=\"" + name + "\"" : "");
+}
 
-  std::string appended;
-  std::vector<size_t> offsets;
-  for (auto& a : arrays) {
-    offsets.push_back(appended.size());
-    uint64_t n = a.bytes.size();
-    if (!compress) {
-      appended.append(reinterpret_cast<const char*>(&n), 8);
-      appended += a.bytes;
-      continue;
-    }
-    uLongf cap = compressBound(uLong(n));
-    std::string z(cap, '\0');
-    if (compress2(reinterpret_cast<Bytef*>(z.data()), &cap, reinterpret_cast<const Bytef*>(a.bytes.data()), uLong(n), 6) != Z_OK)
-      throw std::runtime_error(path + ": zlib compression failed");
-    z.resize(cap);
-    uint64_t head[4] = {1, n, n, uint64_t(cap)};
-    appended.append(reinterpret_cast<const char*>(head), sizeof head);
-    appended += z;
-  }
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw InputError(path + ": cannot write file");
-  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" "
-         "header_type=\"UInt64\""
-      << (compress ? " compressor=\"vtkZLibDataCompressor\"" : "") << ">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\""
-      << np << "\" NumberOfCells=\"" << nc << "\">\n<Points>\n" << arrays[0].xml << offsets[0] << "\"/>\n</Points>\n<Cells>\n";
-  for (int i = 1; i <= 3; ++i) out << arrays[size_t(i)].xml << offsets[size_t(i)] << "\"/>\n";
-  out << "</Cells>\n<PointData Scalars=\"" << (mesh.field.empty() ? "scalar" : mesh.field) << "\">\n"
-      << arrays[4].xml << offsets[4] << "\"/>\n</PointData>\n</Piece>\n</UnstructuredGrid>\n"
-      << "<AppendedData encoding=\"raw\">\n_" << appended << "\n</AppendedData>\n</VTKFile>\n";
-  if (!out) throw InputError(path + ": write failed");
+void writeGridVtu(const std::string& path, const UnstructuredGrid& g, const std::vector<int64_t>* ids) {
+  VtuWriter w;
+  w.add("Points", "Float64", "Points", 3, g.points);
+  w.add("Cells", "Int64", "connectivity", 1, g.connectivity);
+  std::vector<int64_t> offs(g.offsets.begin() + 1, g.offsets.end());
+  w.add("Cells", "Int64", "offsets", 1, offs);
+  w.add("Cells", "UInt8", "types", 1, g.types);
+  for (auto& a : g.pointData) w.add("PointData", "Float64", a.name, a.components, a.values);
+  if (ids) w.add("PointData", "Int64", "GlobalNodeIds", 1, *ids);
+  for (auto& a : g.cellData) w.add("CellData", "Float64", a.name, a.components, a.values);
+  w.write(path, g.pointCount(), g.cellCount(), true, ids ? " GlobalIds=\"GlobalNodeIds\"" : "");
 }
 
 }  // namespace tetvr

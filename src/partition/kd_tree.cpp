@@ -6,7 +6,7 @@
 
 namespace tetvr::partition {
 
-KdTree buildKdTree(TetMesh& mesh, int nregions, Collective& comm) {
+KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, const std::vector<uint64_t>& cellIds) {
   if (nregions < 1) throw InputError("--regions must be at least 1");
   const size_t n = mesh.cells.size();
   std::vector<float> centroid(n * 3);
@@ -128,15 +128,24 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Collective& comm) {
   // on the range of global cell ids (local cell c is global c P + rank).
   const size_t R = tree.regions.size();
   const uint64_t P = uint64_t(comm.size()), me = uint64_t(comm.rank());
+  auto globalId = [&](uint32_t c) { return cellIds.empty() ? uint64_t(c) * P + me : cellIds[c]; };
   std::vector<Cell> cells;
   cells.reserve(n);
+  std::vector<float> values;
+  values.reserve(mesh.cellScalars.size());
+  tree.cellOrder.reserve(n);
   std::vector<double> bnd(8 * R);
   for (size_t r = 0; r < R; ++r) {
     KdRegion& reg = tree.regions[r];
     reg.begin = uint32_t(cells.size());
     Bounds b;
+    double idLo = 1e300, idHi = -1e300;
     for (uint32_t c : members[r]) {
       cells.push_back(mesh.cells[c]);
+      tree.cellOrder.push_back(c);
+      if (!mesh.cellScalars.empty()) values.push_back(mesh.cellScalars[c]);
+      idLo = std::min(idLo, double(globalId(c)));
+      idHi = std::max(idHi, double(globalId(c)));
       for (uint32_t v : mesh.cells[c].v) b.extend(Vec3(mesh.nodes[v].x, mesh.nodes[v].y, mesh.nodes[v].z));
     }
     reg.end = uint32_t(cells.size());
@@ -145,8 +154,8 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Collective& comm) {
       bnd[8 * r + 3 + size_t(a)] = -b.hi[a];
     }
     const bool any = !members[r].empty();
-    bnd[8 * r + 6] = any ? double(members[r].front() * P + me) : 1e300;
-    bnd[8 * r + 7] = any ? -double(members[r].back() * P + me) : 1e300;
+    bnd[8 * r + 6] = any ? idLo : 1e300;
+    bnd[8 * r + 7] = any ? -idHi : 1e300;
   }
   comm.allreduceMin(bnd);
   for (size_t r = 0; r < R; ++r)
@@ -166,10 +175,11 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Collective& comm) {
       const double g0 = bnd[8 * r + 6];
       reg.placeWidth = uint32_t((-bnd[8 * r + 7] - g0 + 1) * scale) + 1;
       for (size_t i = 0; i < members[r].size(); ++i)
-        tree.cellPlace[reg.begin + i] = uint32_t((double(members[r][i] * P + me) - g0) * scale);
+        tree.cellPlace[reg.begin + i] = uint32_t((double(globalId(members[r][i])) - g0) * scale);
     }
   }
   mesh.cells = std::move(cells);
+  if (!mesh.cellScalars.empty()) mesh.cellScalars = std::move(values);
   return tree;
 }
 

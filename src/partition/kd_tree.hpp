@@ -8,8 +8,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "tetvr/collective.hpp"
 #include "tetvr/mesh.hpp"
+#include "tetvr/transport.hpp"
 
 namespace tetvr::partition {
 
@@ -39,6 +39,8 @@ class KdTree {
   // regions sum below 2^31. It orders the merge (render/ordered_merge.hpp):
   // only the cost depends on it, never the image. Empty on one rank.
   std::vector<uint32_t> cellPlace;
+  // Each cell's index before the reordering (for new cell values).
+  std::vector<uint32_t> cellOrder;
   // Front-to-back order of the regions for a camera at `eye` (perspective) or
   // looking along `dir` (orthographic).
   std::vector<int> viewOrder(const Vec3& eye, const Vec3& dir, bool parallel) const;
@@ -46,9 +48,10 @@ class KdTree {
   uint64_t hash() const;
 };
 
-// Builds the tree over `mesh.cells` (this rank's cells, the round-robin share:
-// local cell c is global cell c P + rank) and reorders them so that each
-// region's cells are contiguous. `regions` >= 1.
-KdTree buildKdTree(TetMesh& mesh, int regions, Collective& comm);
+// Builds the tree over `mesh.cells` (this rank's cells; `cellIds` their global
+// ids, the serial visiting order; empty: the round-robin share, local cell c
+// is global cell c P + rank) and reorders them (and their cell values) so
+// that each region's cells are contiguous. `regions` >= 1.
+KdTree buildKdTree(TetMesh& mesh, int regions, Transport& comm, const std::vector<uint64_t>& cellIds = {});
 
 }  // namespace tetvr::partition

@@ -45,7 +45,8 @@ I128 edgeAt(const Edge& e, const std::vector<Vtx>& v, I128 Px, I128 Py) {
 
 }  // namespace
 
-void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, std::vector<RaySegment>& out) {
+void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, const float* constant,
+                        std::vector<RaySegment>& out) {
   const view::ViewTransform& vt = *f.view;
   const double nearD = vt.nearDepth();
   Vec3 e[4];
@@ -55,8 +56,14 @@ void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, 
     const Node& nd = f.nodes[id[i]];
     view::EyePoint ep = vt.toEye(nd.x, nd.y, nd.z);
     e[i] = Vec3(ep.x, ep.y, ep.d);
-    s[i] = nd.s;
+    s[i] = constant ? *constant : nd.s;
     in[i] = !f.behind[id[i]];
+  }
+  // The projected nodes, with a constant scalar for cell data (see rasterizeTet).
+  view::ProjectedNode pn[4];
+  for (int i = 0; i < 4; ++i) {
+    pn[i] = f.proj[id[i]];
+    if (constant) pn[i].hs = vt.parallel() ? double(*constant) : double(*constant) * pn[i].h;
   }
   std::vector<Vtx> V;
   int nodeV[4] = {-1, -1, -1, -1};
@@ -137,7 +144,7 @@ void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, 
     if (degenerate) continue;
     if (nin == 3) {
       face.kind = Interp::Bary;
-      face.bary = makeFacePlane<I128>(f.proj[id[fv[0]]], f.proj[id[fv[1]]], f.proj[id[fv[2]]]);
+      face.bary = makeFacePlane<I128>(pn[fv[0]], pn[fv[1]], pn[fv[2]]);
     } else {
       face.kind = Interp::Plane;
       Vec3 a = e[fv[0]], b = e[fv[1]], c = e[fv[2]];

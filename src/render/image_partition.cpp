@@ -4,14 +4,18 @@
 
 #include "tetvr/types.hpp"
 
-namespace tetvr::render {
+namespace tetvr {
 
 Interleave parseInterleave(const std::string& s) {
   if (s == "scanline") return Interleave::Scanline;
   if (s == "pixel") return Interleave::Pixel;
-  throw InputError("--interleave '" + s + "': expected scanline or pixel");
+  throw InputError("interleave '" + s + "': expected scanline or pixel");
 }
 const char* interleaveName(Interleave i) { return i == Interleave::Scanline ? "scanline" : "pixel"; }
+
+}  // namespace tetvr
+
+namespace tetvr::render {
 
 ImagePartition::ImagePartition(int W, int H, int P, int rank, Interleave mode)
     : m_W(W), m_H(H), m_P(P), m_rank(rank), m_mode(mode) {

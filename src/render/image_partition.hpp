@@ -7,11 +7,9 @@
 #include <string>
 #include <vector>
 
-namespace tetvr::render {
+#include "tetvr/renderer.hpp"
 
-enum class Interleave { Scanline, Pixel };
-Interleave parseInterleave(const std::string& s);  // throws InputError
-const char* interleaveName(Interleave i);
+namespace tetvr::render {
 
 class ImagePartition {
  public:

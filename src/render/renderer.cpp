@@ -7,8 +7,8 @@
 
 #include <fstream>
 
-#include "comm/communicator.hpp"
 #include "comm/segment_exchange.hpp"
+#include "partition/decomposition.hpp"
 #include "partition/kd_tree.hpp"
 #include "render/image_partition.hpp"
 #include "render/ordered_merge.hpp"
@@ -19,14 +19,46 @@
 namespace tetvr {
 
 
+namespace {
+// The TetMesh constructor's view of a mesh: its nodes ordered by index.
+MeshPart partOf(const TetMesh& mesh) {
+  MeshPart p;
+  p.points = ArrayView::of(&mesh.nodes[0].x, mesh.nodes.size(), 3, sizeof(Node));
+  p.tets = ArrayView::of(&mesh.cells[0].v[0], mesh.cells.size(), 4, sizeof(Cell));
+  if (mesh.cellScalars.empty()) p.pointScalars = ArrayView::of(&mesh.nodes[0].s, mesh.nodes.size(), 1, sizeof(Node));
+  else p.cellScalars = ArrayView::of<float>(mesh.cellScalars);
+  p.order = NodeOrder::PointIndex;
+  p.field = mesh.field;
+  return p;
+}
+}  // namespace
+
+void RenderOptions::validate() const {
+  if (width < 1 || height < 1 || width > 32768 || height > 32768)
+    throw InputError("image size " + std::to_string(width) + "x" + std::to_string(height) +
+                     ": each side must lie in [1, 32768]");
+  if (regions < 1) throw InputError("regions must be at least 1");
+  if (bufferDepth < 0) throw InputError("buffer depth must be at least 1 (0: automatic)");
+  if (size_t(bufferDepth) * sizeof(RaySegment) > size_t(1) << 30) throw InputError("buffer depth is too large");
+  if (buffers < 1) throw InputError("buffers must be at least 1");
+  if (pollInterval < 1) throw InputError("poll interval must be at least 1");
+  if (syncInterval < 0) throw InputError("sync interval must not be negative");
+  if (!(earlyTermination > 0 && earlyTermination <= 1)) throw InputError("early termination must lie in (0, 1]");
+}
+
+int RenderOptions::bufferDepthFor(int ranks) const {
+  return bufferDepth > 0 ? bufferDepth : std::clamp(4000 / std::max(1, ranks), 64, 4000);
+}
+
 struct Renderer::Impl {
   TetMesh mesh;
   RenderOptions options;
-  render::Interleave interleave;
-  SerialCollective serial;
-  Collective* coll;
-  comm::Communicator* comm = nullptr;
+  SerialTransport serial;
+  Transport* t = nullptr;   // never null (serial for one process)
+  bool parallel = false;    // more than one rank
   partition::KdTree tree;
+  partition::ScalarRoute route;
+  SetupStats setup;
   Bounds bounds;
   std::vector<view::ProjectedNode> proj;
   std::vector<uint8_t> behind;
@@ -42,42 +74,83 @@ struct Renderer::Impl {
   const render::ImagePartition* part = nullptr;
   uint32_t frontier = 0;  // this rank's scan conversion has passed every place below
   size_t keep = 0;        // own or arrived segments that may wait
+
+  void build(const MeshPart& p, const RenderOptions& o, Transport* transport);
 };
 
-Renderer::Renderer(TetMesh mesh, const RenderOptions& options, comm::Communicator* comm) : m_impl(new Impl) {
-  Impl& m = *m_impl;
-  m.mesh = std::move(mesh);
-  m.options = options;
-  m.comm = comm && comm->size() > 1 ? comm : nullptr;
-  m.coll = comm ? static_cast<Collective*>(comm) : &m.serial;
-  if (options.width < 1 || options.height < 1 || options.width > 32768 || options.height > 32768)
-    throw InputError("image size must be between 1x1 and 32768x32768");
-  if (options.regions < 1) throw InputError("--regions must be at least 1");
-  if (options.bufferDepth < 0) throw InputError("--buffer-depth must be at least 1");
-  if (options.buffers < 1) throw InputError("--buffers must be at least 1");
-  if (options.pollInterval < 1) throw InputError("--poll-interval must be at least 1");
-  if (options.syncInterval < 0) throw InputError("--sync-interval must not be negative");
-  if (!(options.earlyTermination > 0 && options.earlyTermination <= 1))
-    throw InputError("--early-termination must lie in (0, 1]");
-  m.interleave = render::parseInterleave(options.interleave);
-  m.tree = partition::buildKdTree(m.mesh, options.regions, *m.coll);
-  for (auto& r : m.tree.regions) m.bounds.extend(r.cellBounds);
-  if (m.comm) {
+void Renderer::Impl::build(const MeshPart& p, const RenderOptions& o, Transport* transport) {
+  options = o;
+  t = transport ? transport : &serial;
+  parallel = t->size() > 1;
+  options.validate();
+  const double t0 = t->wtime();
+  partition::Assembled a = partition::assemble(p, options.distribution, *t);
+  mesh = std::move(a.mesh);
+  route = std::move(a.route);
+  setup.inputCells = p.tets.count;
+  setup.zeroVolume = a.report.zeroVolume;
+  setup.inverted = a.report.inverted;
+  setup.cells = mesh.cells.size();
+  setup.nodes = mesh.nodes.size();
+  setup.bytesReceived = a.report.bytesReceived;
+  double total = double(mesh.cells.size());
+  t->allreduceSum({&total, 1});
+  setup.totalCells = uint64_t(total);
+  if (setup.totalCells == 0) throw InputError("the mesh has no cells with non-zero volume: nothing to render");
+  tree = partition::buildKdTree(mesh, options.regions, *t, a.cellIds);
+  for (auto& r : tree.regions) bounds.extend(r.cellBounds);
+  if (parallel) {
     comm::ExchangeOptions eo;
-    // Fewer, larger messages for few ranks; smaller ones for many (section 6).
-    eo.depth = options.bufferDepth > 0 ? options.bufferDepth : std::clamp(4000 / comm->size(), 64, 4000);
+    eo.depth = options.bufferDepthFor(t->size());
     eo.buffers = options.buffers;
-    eo.debugDelayUs = options.debugDelayUs;
-    m.exchange = std::make_unique<comm::SegmentExchange>(*m.comm, eo, [&m](const RaySegment* s, size_t n) {
-      for (size_t i = 0; i < n; ++i) m.merge->arrived(m.part->local(pixelX(s[i].pixel), pixelY(s[i].pixel)), s[i]);
-    }, [&m] { m.merge->release(m.frontier, m.keep); });
+    exchange = std::make_unique<comm::SegmentExchange>(*t, eo, [this](const RaySegment* s, size_t n) {
+      for (size_t i = 0; i < n; ++i) merge->arrived(part->local(pixelX(s[i].pixel), pixelY(s[i].pixel)), s[i]);
+    }, [this] { merge->release(frontier, keep); });
+  }
+  setup.seconds = t->wtime() - t0;
+}
+
+Renderer::Renderer(const MeshPart& part, const RenderOptions& options, Transport* transport) : m_impl(new Impl) {
+  m_impl->build(part, options, transport);
+}
+Renderer::Renderer(const TetMesh& mesh, const RenderOptions& options, Transport* transport) : m_impl(new Impl) {
+  if (mesh.cells.empty()) {
+    MeshPart empty;
+    empty.order = NodeOrder::PointIndex;
+    empty.field = mesh.field;
+    if (!mesh.cellScalars.empty()) empty.cellScalars = ArrayView::of<float>(mesh.cellScalars);
+    m_impl->build(empty, options, transport);
+  } else {
+    m_impl->build(partOf(mesh), options, transport);
   }
 }
 
 Renderer::~Renderer() = default;
-const TetMesh& Renderer::mesh() const { return m_impl->mesh; }
+const RenderOptions& Renderer::options() const { return m_impl->options; }
+const SetupStats& Renderer::setupStats() const { return m_impl->setup; }
+const TetMesh& Renderer::localMesh() const { return m_impl->mesh; }
 Bounds Renderer::bounds() const { return m_impl->bounds; }
+double Renderer::scalarMin() const { return m_impl->mesh.scalarMin; }
+double Renderer::scalarMax() const { return m_impl->mesh.scalarMax; }
+const std::string& Renderer::field() const { return m_impl->mesh.field; }
+bool Renderer::cellData() const { return !m_impl->mesh.cellScalars.empty(); }
 uint64_t Renderer::treeHash() const { return m_impl->tree.hash(); }
+
+void Renderer::setScalars(const MeshPart& values) {
+  Impl& m = *m_impl;
+  partition::routeScalars(m.route, values, m.tree.cellOrder, m.mesh, *m.t);
+}
+
+void Renderer::setImageSize(int width, int height) {
+  Impl& m = *m_impl;
+  RenderOptions o = m.options;
+  o.width = width, o.height = height;
+  o.validate();
+  if (width == m.options.width && height == m.options.height) return;
+  m.options = o;
+  m.store.reset();  // sized for the owned pixels: made anew at the next frame
+  m.queues.reset();
+}
 
 Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameStats* stats) {
   using stats::Component;
@@ -86,11 +159,11 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   stats::Timeline tl;
   tl.start(Component::Init);
   const int W = m.options.width, H = m.options.height;
-  const int P = m.coll->size(), me = m.coll->rank();
+  const int P = m.t->size(), me = m.t->rank();
   view::ViewTransform vt(camera, W, H, m.bounds);
   vt.project(m.mesh.nodes, m.proj, m.behind);
   transfer::PreIntegrator pre(tf);
-  render::ImagePartition part(W, H, P, me, m.interleave);
+  render::ImagePartition part(W, H, P, me, m.options.interleave);
   if (!m.store) m.store = std::make_unique<render::SegmentStore>(part.ownedCount(), float(m.options.earlyTermination));
   m.store->reset();
   render::SegmentStore& store = *m.store;
@@ -155,6 +228,7 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   };
   tl.to(Component::Misc);
   const auto order = m.tree.viewOrder(vt.eye(), vt.forward(), vt.parallel());
+  const float* cellValue = m.mesh.cellScalars.empty() ? nullptr : m.mesh.cellScalars.data();
   const uint32_t block = uint32_t(m.options.pollInterval);
   uint64_t regionBase = 0;  // the place widths of the regions visited before
   for (int r : order) {
@@ -179,7 +253,8 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
         const uint32_t e = std::min(stop, c + block);
         while (c < e) {
           if (ex) cellOrder = uint32_t(base + m.tree.cellPlace[c]);
-          render::scanConvertCell(fc, m.mesh.cells[c++], sink, sc, scratch);
+          render::scanConvertCell(fc, m.mesh.cells[c], cellValue ? cellValue + c : nullptr, sink, sc, scratch);
+          ++c;
           if (merge.added() >= batchLimit) break;
         }
         flushBatch();
@@ -219,18 +294,17 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
 
   Image img;
   tl.to(Component::SyncWait);  // gathering the image and the end-of-frame checks
-  if (!m.comm) {
+  if (!m.parallel) {
     img = Image(W, H);
     img.rgba = std::move(local);
     st.totalSegments = st.segments, st.maxPeakRuns = st.peakRuns;
   } else {
-    std::vector<int> counts;
-    std::vector<float> all = m.comm->gatherFloats(local, 0, &counts);
+    std::vector<float> all = m.t->gatherFloats(local, 0);
     if (me == 0) {
       img = Image(W, H);
       size_t off = 0;
       for (int r = 0; r < P; ++r) {
-        auto px = render::ImagePartition::pixelsOf(W, H, P, r, m.interleave);
+        auto px = render::ImagePartition::pixelsOf(W, H, P, r, m.options.interleave);
         for (size_t i = 0; i < px.size(); ++i)
           for (int c = 0; c < 4; ++c) img.rgba[size_t(px[i]) * 4 + size_t(c)] = all[off + i * 4 + size_t(c)];
         off += px.size() * 4;
@@ -238,9 +312,9 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
     }
     // Nothing is lost: every segment sent was received, every one generated merged.
     uint64_t sums[4] = {st.segments, st.segmentsSent, st.segmentsReceived, st.received};
-    m.comm->allreduceSumU64(sums);
+    m.t->allreduce(std::span<uint64_t>(sums), ReduceOp::Sum);
     uint64_t peak = st.peakRuns;
-    m.comm->allreduceMaxU64({&peak, 1});
+    m.t->allreduce(std::span<uint64_t>(&peak, 1), ReduceOp::Max);
     st.totalSegments = sums[0], st.totalSent = sums[1], st.totalReceived = sums[2];
     st.maxPeakRuns = peak;
     if (sums[1] != sums[2] || sums[0] != sums[3])
@@ -248,7 +322,7 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
                                std::to_string(sums[2]) + " received; " + std::to_string(sums[0]) + " generated, " +
                                std::to_string(sums[3]) + " merged");
   }
-  st.components = tl.finish();
+  stats::toFrameTimes(tl.finish(), st.times);
   st.seconds = tl.wallSeconds();
   st.peakMemoryBytes = peakResidentBytes();
   if (stats) *stats = st;

@@ -1,4 +1,6 @@
-#include "render/scale_model.hpp"
+#include "tetvr/scale_model.hpp"
+
+#include "render/image_partition.hpp"
 
 #include <algorithm>
 #include <unordered_map>
@@ -7,7 +9,10 @@
 #include "transfer/preintegrator.hpp"
 #include "view/view_transform.hpp"
 
-namespace tetvr::render {
+namespace tetvr {
+using render::FrameContext;
+using render::ImagePartition;
+using render::ScanCounters;
 
 ScaleModel::ScaleModel(const TetMesh& mesh, const Camera& camera, const TransferFunction& tf, int W, int H)
     : m_W(W), m_H(H), m_cells(mesh.cells.size()) {
@@ -30,7 +35,8 @@ ScaleModel::ScaleModel(const TetMesh& mesh, const Camera& camera, const Transfer
   };
   for (size_t i = 0; i < mesh.cells.size(); ++i) {
     current = uint32_t(i);
-    scanConvertCell(fc, mesh.cells[i], sink, k, scratch);
+    render::scanConvertCell(fc, mesh.cells[i], mesh.cellScalars.empty() ? nullptr : &mesh.cellScalars[i], sink, k,
+                            scratch);
   }
 }
 
@@ -38,7 +44,9 @@ ModelResult ScaleModel::predict(int P, Interleave mode, int depth) const {
   ModelResult r;
   r.ranks = P;
   r.interleave = mode;
-  r.depth = depth > 0 ? depth : std::clamp(4000 / P, 64, 4000);
+  RenderOptions o;
+  o.bufferDepth = depth;
+  r.depth = o.bufferDepthFor(P);
   r.perRank.assign(size_t(P), ModelRank{});
   for (size_t c = 0; c < m_cells; ++c) ++r.perRank[c % size_t(P)].cells;
   ImagePartition part(m_W, m_H, P, 0, mode);  // owner() does not depend on the rank
@@ -73,4 +81,4 @@ ModelResult ScaleModel::predict(int P, Interleave mode, int depth) const {
   return r;
 }
 
-}  // namespace tetvr::render
+}  // namespace tetvr

@@ -110,7 +110,10 @@ inline FacePlane makeFacePlane(const view::ProjectedNode& pi, const view::Projec
   return p;
 }
 
-void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, std::vector<RaySegment>& out);
+// `constant`: the cell's value for cell data (the scalar is then constant
+// over the cell), null for point data.
+void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, const float* constant,
+                        std::vector<RaySegment>& out);
 
 // The segment for one pixel from the entry and exit values h, hs (see
 // ProjectedNode); `piece`: the transfer function's interval that holds all of
@@ -195,9 +198,19 @@ inline bool emitQuad(const FrameContext& f, int x, int y, __m256d hF, __m256d hs
 #endif
 
 template <class Int, class Sink>
-void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0, int x1, int y0, int y1, Sink& sink,
-                  ScanCounters& kc) {
+void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, const float* constant, int x0, int x1, int y0,
+                  int y1, Sink& sink, ScanCounters& kc) {
   const view::ProjectedNode* P[4] = {&f.proj[id[0]], &f.proj[id[1]], &f.proj[id[2]], &f.proj[id[3]]};
+  // Cell data: the same positions and depths (so faces still meet bit for
+  // bit), the scalar constant: hs = c (orthographic) or c h (perspective).
+  view::ProjectedNode constantNodes[4];
+  if (constant) {
+    for (int i = 0; i < 4; ++i) {
+      constantNodes[i] = *P[i];
+      constantNodes[i].hs = f.view->parallel() ? double(*constant) : double(*constant) * P[i]->h;
+      P[i] = &constantNodes[i];
+    }
+  }
   const Int one = Int(1) << view::kFixedShift;
   Int X[4], Y[4];
   for (int i = 0; i < 4; ++i) X[i] = Int(P[i]->X), Y[i] = Int(P[i]->Y);
@@ -239,8 +252,9 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
     }
   }
   if (nf == 0 || nb == 0) return;
-  float smin = f.nodes[id[0]].s, smax = smin;
-  for (int i = 1; i < 4; ++i) smin = std::min(smin, f.nodes[id[i]].s), smax = std::max(smax, f.nodes[id[i]].s);
+  float smin = constant ? *constant : f.nodes[id[0]].s, smax = smin;
+  if (!constant)
+    for (int i = 1; i < 4; ++i) smin = std::min(smin, f.nodes[id[i]].s), smax = std::max(smax, f.nodes[id[i]].s);
   const int piece = f.pre->commonInterval(smin, smax);
   // Along a row each edge bit (E + tie > 0) flips at most once, at a
   // breakpoint found by exact integer division; between breakpoints the bits,
@@ -323,8 +337,9 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, int x0
 }
 
 // Scan-converts one cell into segments passed to sink(x, y, zin, zout, rgba).
+// `constant`: the cell's value (cell data), or null (point data).
 template <class Sink>
-void scanConvertCell(const FrameContext& f, const Cell& cell, Sink& sink, ScanCounters& k,
+void scanConvertCell(const FrameContext& f, const Cell& cell, const float* constant, Sink& sink, ScanCounters& k,
                      std::vector<RaySegment>& scratch) {
   ++k.cells;
   // Culling first (most cells of a large mesh cover no pixel centre), from
@@ -340,7 +355,7 @@ void scanConvertCell(const FrameContext& f, const Cell& cell, Sink& sink, ScanCo
     const int sigma = sortIds(id);  // cells are stored positively oriented
     ++k.clipped;
     scratch.clear();
-    scanConvertClipped(f, id, sigma, scratch);
+    scanConvertClipped(f, id, sigma, constant, scratch);
     for (auto& s : scratch) {
       float rgba[4] = {s.r, s.g, s.b, s.a};
       sink(pixelX(s.pixel), pixelY(s.pixel), s.zin, s.zout, rgba);
@@ -365,9 +380,9 @@ void scanConvertCell(const FrameContext& f, const Cell& cell, Sink& sink, ScanCo
   // int64 is exact while the cell's screen box stays below 2^13 pixels.
   constexpr int64_t lim = int64_t(1) << (13 + view::kFixedShift);
   if (maxX - minX <= lim && maxY - minY <= lim)
-    rasterizeTet<int64_t>(f, id, sigma, int(x0), int(x1), int(y0), int(y1), sink, k);
+    rasterizeTet<int64_t>(f, id, sigma, constant, int(x0), int(x1), int(y0), int(y1), sink, k);
   else
-    rasterizeTet<Int128>(f, id, sigma, int(x0), int(x1), int(y0), int(y1), sink, k);
+    rasterizeTet<Int128>(f, id, sigma, constant, int(x0), int(x1), int(y0), int(y1), sink, k);
 }
 
 }  // namespace tetvr::render

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "stats/timeline.hpp"
+#include "tetvr/stats.hpp"
 
 namespace tetvr::stats {
 namespace {
@@ -25,31 +26,56 @@ constexpr int kNumCounters = int(sizeof(kCounters) / sizeof(kCounters[0]));
 static_assert(kNumCounters + 11 + 1 <= kPackedFrameStats, "packing space");
 }  // namespace
 
+// In the order of Component.
+constexpr double FrameTimes::* kTimes[kComponents] = {
+    &FrameTimes::init, &FrameTimes::scvt, &FrameTimes::merge,    &FrameTimes::misc,     &FrameTimes::copy,    &FrameTimes::poll,
+    &FrameTimes::send, &FrameTimes::recv, &FrameTimes::sendWait, &FrameTimes::recvWait, &FrameTimes::syncWait};
+
+std::array<double, kComponents> asArray(const FrameTimes& t) {
+  std::array<double, kComponents> a{};
+  for (int i = 0; i < kComponents; ++i) a[size_t(i)] = t.*kTimes[i];
+  return a;
+}
+void toFrameTimes(const std::array<double, kComponents>& a, FrameTimes& t) {
+  for (int i = 0; i < kComponents; ++i) t.*kTimes[i] = a[size_t(i)];
+}
+
 void packFrameStats(const FrameStats& s, double* out) {
-  for (int i = 0; i < 11; ++i) out[i] = s.components[size_t(i)];
+  auto c = asArray(s.times);
+  for (int i = 0; i < 11; ++i) out[i] = c[size_t(i)];
   out[11] = s.seconds;
   for (int i = 0; i < kNumCounters; ++i) out[12 + i] = double(s.*kCounters[i].member);
 }
 
 FrameStats unpackFrameStats(const double* in) {
   FrameStats s;
-  for (int i = 0; i < 11; ++i) s.components[size_t(i)] = in[i];
+  std::array<double, kComponents> c{};
+  for (int i = 0; i < 11; ++i) c[size_t(i)] = in[i];
+  toFrameTimes(c, s.times);
   s.seconds = in[11];
   for (int i = 0; i < kNumCounters; ++i) s.*kCounters[i].member = uint64_t(in[12 + i]);
   return s;
 }
 
+}  // namespace tetvr::stats
+
+namespace tetvr {
 nlohmann::json frameStatsJson(const FrameStats& s, int rank) {
   nlohmann::json comp, cnt;
   double sum = 0;
+  auto c = stats::asArray(s.times);
   for (int i = 0; i < 11; ++i) {
-    comp[componentName(Component(i))] = s.components[size_t(i)];
-    sum += s.components[size_t(i)];
+    comp[stats::componentName(stats::Component(i))] = c[size_t(i)];
+    sum += c[size_t(i)];
   }
-  for (int i = 0; i < kNumCounters; ++i) cnt[kCounters[i].name] = s.*kCounters[i].member;
+  for (int i = 0; i < stats::kNumCounters; ++i) cnt[stats::kCounters[i].name] = s.*stats::kCounters[i].member;
   cnt["peak_unmerged_share"] = s.received ? double(s.peakRuns) / double(s.received) : 0.0;
   return {{"rank", rank}, {"wall_s", s.seconds}, {"components_sum_s", sum}, {"components", comp}, {"counters", cnt}};
 }
+
+}  // namespace tetvr
+
+namespace tetvr::stats {
 
 std::string breakdownTable(const std::vector<std::vector<FrameStats>>& frames) {
   if (frames.empty() || frames[0].empty()) return "";
@@ -59,7 +85,8 @@ std::string breakdownTable(const std::vector<std::vector<FrameStats>>& frames) {
   for (auto& f : frames) {
     double fw = 0;
     for (size_t r = 0; r < P; ++r) {
-      for (int i = 0; i < 11; ++i) perRank[r][size_t(i)] += f[r].components[size_t(i)];
+      auto c = asArray(f[r].times);
+      for (int i = 0; i < 11; ++i) perRank[r][size_t(i)] += c[size_t(i)];
       perRank[r][11] += f[r].seconds;
       fw = std::max(fw, f[r].seconds);
     }

@@ -9,6 +9,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "tetvr/renderer.hpp"
+
 namespace tetvr::stats {
 
 enum class Component : int {
@@ -69,5 +71,9 @@ class Scoped {
   Timeline* m_t;
   Component m_prev;
 };
+
+// FrameTimes as the timeline's array, indexed by Component, and back.
+std::array<double, kComponents> asArray(const FrameTimes& t);
+void toFrameTimes(const std::array<double, kComponents>& a, FrameTimes& t);
 
 }  // namespace tetvr::stats

@@ -14,12 +14,13 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
-#include "comm/communicator.hpp"
+#include "delay_transport.hpp"
 #include "reference/reference_integrator.hpp"
-#include "render/scale_model.hpp"
 #include "stats/frame_report.hpp"
 #include "tetvr/generate.hpp"
+#include "tetvr/mpi.hpp"
 #include "tetvr/renderer.hpp"
+#include "tetvr/scale_model.hpp"
 
 using namespace tetvr;
 
@@ -60,8 +61,11 @@ TransferFunction tfFor(const TetMesh& m) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  comm::MpiSession session(&argc, &argv);
-  comm::Communicator comm;
+  MPI_Init(&argc, &argv);
+  int code = 0;
+  {
+  auto world = makeMpiTransport(MPI_COMM_WORLD);
+  Transport& comm = *world;
   const bool stress = argc > 1 && std::strcmp(argv[1], "--stress") == 0;
   const bool root = comm.rank() == 0;
   try {
@@ -85,23 +89,27 @@ int main(int argc, char** argv) {
       settings = {{"scanline", 1, 1, 64, 30, 1}, {"pixel", 1, 4, 7, 30, 0}, {"scanline", 3, 64, 64, 100, 5}};
     }
     for (auto& sc : scenes) {
-      // Rank 0 holds the whole mesh (for the serial reference); every rank gets its share.
-      TetMesh global = sc.mesh;
-      comm::DistributionReport dist;
-      TetMesh local = comm::distributeMesh(&global, comm, &dist);
-      check(dist.bytesReceived <= 80 * local.cells.size() + 80, sc.name + ": at most 80 bytes per cell moved");
+      // Rank 0 holds the whole mesh (for the serial reference); the renderer
+      // deals it out round robin.
       for (const Settings& st : settings) {
         RenderOptions o;
         o.width = stress ? 48 : 64;
         o.height = stress ? 3 : 56;  // stress: fewer rows than ranks, a hot spot on a few rows
         o.regions = st.regions;
-        o.interleave = st.interleave;
+        o.interleave = parseInterleave(st.interleave);
         o.bufferDepth = st.depth;
         o.pollInterval = st.poll;
         o.syncInterval = st.sync;
-        o.debugDelayUs = st.delayUs;
         o.earlyTermination = 1.0;
-        Renderer dr(local, o, &comm);
+        o.distribution = Distribution::RoundRobin;
+        test::DelayTransport delayed(comm, st.delayUs, 1);
+        Renderer dr(sc.mesh, o, &delayed);
+        if (&st == &settings.front()) {
+          const SetupStats& ss = dr.setupStats();
+          check(ss.bytesReceived <= 80 * ss.cells + 80, sc.name + ": at most 80 bytes per cell moved (" +
+                                                            std::to_string(ss.bytesReceived) + " for " +
+                                                            std::to_string(ss.cells) + ")");
+        }
         // The tree is identical on every rank.
         double h = double(dr.treeHash() % (uint64_t(1) << 52));
         auto hashes = comm.gather(std::span<const double>(&h, 1), 0);
@@ -129,7 +137,7 @@ int main(int argc, char** argv) {
           Image img = dr.render(cam, tf, &fs);
           // The eleven components tile the frame; the counters obey the invariants.
           double sum = 0;
-          for (double c : fs.components) sum += c;
+          sum = fs.times.sum();
           // (With a buffer depth of 1, or a poll after every cell, the timers'
           // own cost, which is subtracted, can pass 2% of these tiny frames:
           // not checked there.)
@@ -142,8 +150,8 @@ int main(int argc, char** argv) {
           stats::packFrameStats(fs, packed);
           auto all = comm.gather(packed, 0);
           if (root) {
-            render::ScaleModel model(sc.mesh, cam, tf, o.width, o.height);
-            auto pred = model.predict(comm.size(), render::parseInterleave(st.interleave), st.depth);
+            ScaleModel model(sc.mesh, cam, tf, o.width, o.height);
+            auto pred = model.predict(comm.size(), parseInterleave(st.interleave), st.depth);
             for (int r = 0; r < comm.size(); ++r) {
               FrameStats m = stats::unpackFrameStats(&all[size_t(r) * stats::kPackedFrameStats]);
               const auto& q = pred.perRank[size_t(r)];
@@ -186,5 +194,8 @@ int main(int argc, char** argv) {
     MPI_Abort(MPI_COMM_WORLD, 2);
   }
   if (root) std::cout << (checks - failures) << " passed, " << failures << " failed\n";
-  return failures ? 1 : 0;
+  code = failures ? 1 : 0;
+  }
+  MPI_Finalize();
+  return code;
 }

@@ -12,7 +12,7 @@ using namespace tetvr;
 TEST(KdTree, RegionsPartitionTheCells) {
   TetMesh m = generateWing(20000);
   size_t n = m.cells.size();
-  SerialCollective serial;
+  SerialTransport serial;
   for (int R : {1, 7, 64}) {
     TetMesh copy = m;
     auto tree = partition::buildKdTree(copy, R, serial);
@@ -47,7 +47,7 @@ TEST(KdTree, RegionsPartitionTheCells) {
 
 TEST(KdTree, ViewOrderIsAVisibilityOrder) {
   TetMesh m = generateWing(20000);
-  SerialCollective serial;
+  SerialTransport serial;
   auto tree = partition::buildKdTree(m, 64, serial);
   // A box A must come before box B when A can occlude B: if they touch along
   // an axis plane, the one on the eye's side comes first.

@@ -55,10 +55,21 @@ TEST(Readers, LegacyAsciiWithMixedCells) {
   EXPECT_FLOAT_EQ(m.nodes[4].s, 5.0f);  // |(3, 4, 0)|
   EXPECT_EQ(rep.lowerDimensional, 1u);  // the triangle
   EXPECT_EQ(rep.tets, 1u + 6u);         // the tet and the hex's six
-  auto c = tetrahedralize(g, {"pressure", false}, &rep);
+  auto c = tetrahedralize(g, {"pressure", false, true}, &rep);  // --cell-to-point
   EXPECT_TRUE(rep.fieldFromCells);
+  EXPECT_TRUE(rep.cellToPoint);
+  EXPECT_TRUE(c.cellScalars.empty());
   EXPECT_FLOAT_EQ(c.nodes[0].s, 2.0f);  // point 0 is in the tet (1.5) and the hex (2.5)
   EXPECT_FLOAT_EQ(c.nodes[8].s, 3.5f);  // only in the triangle
+  // Cell data as it is: every tetrahedron carries its cell's value.
+  auto k = tetrahedralize(g, {"pressure", false}, &rep);
+  EXPECT_TRUE(rep.fieldFromCells);
+  EXPECT_FALSE(rep.cellToPoint);
+  ASSERT_EQ(k.cellScalars.size(), 7u);
+  EXPECT_FLOAT_EQ(k.cellScalars[0], 1.5f);  // the tet
+  for (size_t i = 1; i < 7; ++i) EXPECT_FLOAT_EQ(k.cellScalars[i], 2.5f);  // the hex's six
+  EXPECT_DOUBLE_EQ(k.scalarMin, 1.5);
+  EXPECT_DOUBLE_EQ(k.scalarMax, 2.5);
 }
 
 TEST(Readers, RealLegacyBinaryFiles) {

@@ -9,12 +9,12 @@
 #include <cstdint>
 #include <vector>
 
-#include "render/image_partition.hpp"
 #include "tetvr/camera.hpp"
 #include "tetvr/mesh.hpp"
+#include "tetvr/renderer.hpp"
 #include "tetvr/transfer.hpp"
 
-namespace tetvr::render {
+namespace tetvr {
 
 struct ModelRank {
   uint64_t cells = 0, segments = 0, mergedIn = 0, sent = 0, messages = 0, bytesSent = 0;
@@ -33,7 +33,7 @@ class ScaleModel {
  public:
   // One serial scan-conversion pass over all cells (in their original order).
   ScaleModel(const TetMesh& mesh, const Camera& camera, const TransferFunction& tf, int width, int height);
-  // depth 0: the renderer's default for P (4000 / P within [64, 4000]).
+  // depth 0: the renderer's default for P (RenderOptions::bufferDepthFor).
   ModelResult predict(int ranks, Interleave interleave, int depth) const;
   uint64_t totalSegments() const { return m_pixel.size(); }
 
@@ -44,4 +44,4 @@ class ScaleModel {
   std::vector<uint32_t> m_pixel;  // per segment: packed pixel
 };
 
-}  // namespace tetvr::render
+}  // namespace tetvr

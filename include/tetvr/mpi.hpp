@@ -1,0 +1,26 @@
+// tetvr over MPI: the one public header that includes <mpi.h> (as IceT's
+// IceTMPI.h beside IceT.h). Link `tetvr::mpi` to use it.
+//
+//   MPI_Comm sub;  MPI_Comm_split(MPI_COMM_WORLD, colour, key, &sub);
+//   auto transport = tetvr::makeMpiTransport(sub);
+//   tetvr::Renderer renderer(mesh, options, transport.get());
+//
+// The transport duplicates the communicator, so tetvr's messages never meet
+// the caller's, and it frees the duplicate when destroyed (before
+// MPI_Finalize). MPI must be initialised by the caller; a renderer's threads
+// make MPI calls only from the thread that calls Renderer::render.
+#pragma once
+#include <mpi.h>
+
+#include <memory>
+#include <string>
+
+#include "tetvr/transport.hpp"
+
+namespace tetvr {
+
+std::unique_ptr<Transport> makeMpiTransport(MPI_Comm comm);
+// The first line of MPI_Get_library_version.
+std::string mpiLibraryVersion();
+
+}  // namespace tetvr

@@ -1,0 +1,57 @@
+// From the caller's decomposition to the renderer's cells. Each rank's part
+// is validated, its cells oriented, sent where the distribution says (kept
+// in place, or round robin over the global cell order), and its nodes put in
+// canonical order: sorted by global id or by exact coordinates, so that the
+// scan converter's vertex order (ascending local index) is the same on every
+// rank for every shared face. The route the values took is kept, so that new
+// scalars (a time step, another field) reach the same nodes and cells again
+// without moving any geometry.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "tetvr/mesh.hpp"
+#include "tetvr/mesh_part.hpp"
+#include "tetvr/transport.hpp"
+
+namespace tetvr::partition {
+
+struct ScalarRoute {
+  int sources = 1;  // ranks that sent this rank anything (including itself)
+  bool moved = false;  // anything crossed ranks
+  size_t pointCount = 0, cellCount = 0;  // the caller's part
+  // The caller's local point and cell indices whose values go to each rank.
+  std::vector<std::vector<uint32_t>> sendPoints, sendCells;
+  // Renderer node i takes received value nodeFrom[i]; renderer cell c (before
+  // the k-d reordering) takes received cell value cellFrom[c].
+  std::vector<uint32_t> nodeFrom, cellFrom;
+};
+
+struct AssembleReport {
+  uint64_t zeroVolume = 0;  // skipped on this rank
+  uint64_t inverted = 0;    // re-oriented on this rank
+  uint64_t bytesReceived = 0;  // node and cell records from other ranks
+};
+
+struct Assembled {
+  TetMesh mesh;                   // this rank's cells, nodes in canonical order
+  std::vector<uint64_t> cellIds;  // each cell's global id (the serial visiting order)
+  ScalarRoute route;
+  AssembleReport report;
+};
+
+// Collective: every rank calls it with its part. Throws InputError on every
+// rank, naming the failing rank's part, if any part is invalid.
+Assembled assemble(const MeshPart& part, Distribution distribution, Transport& transport);
+
+// Collective: sends new point (or cell) values along `route`. `mesh.nodes[i].s`
+// or `mesh.cellScalars[c]` receive them; `cellOrder[c]` is the assembled index
+// of the renderer's cell c (the k-d tree's reordering). Recomputes the
+// global scalar range.
+void routeScalars(const ScalarRoute& route, const MeshPart& values, const std::vector<uint32_t>& cellOrder,
+                  TetMesh& mesh, Transport& transport);
+
+// The global min and max of the scalars the cells use.
+void globalScalarRange(TetMesh& mesh, Transport& transport);
+
+}  // namespace tetvr::partition
