@@ -58,3 +58,39 @@ add_test(NAME mpi.bad_file.np3
                  ${CMAKE_CURRENT_BINARY_DIR}/no-such-mesh.vtk --out "")
 set_tests_properties(mpi.bad_file.np3 PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT "${TETVR_MPI_ENV}"
                      PASS_REGULAR_EXPRESSION "no-such-mesh.vtk: cannot open")
+
+# Two renderers at once on disjoint sub-communicators, each rank with its own slab.
+add_executable(tetvr_mpi_subcomm_check mpi/mpi_subcomm_check.cpp)
+target_include_directories(tetvr_mpi_subcomm_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tetvr_mpi_subcomm_check PRIVATE tetvr tetvr_mpi tetvr_reference tetvr_warnings)
+target_compile_definitions(tetvr_mpi_subcomm_check PRIVATE ${TEST_DEFS})
+foreach(np 2 4 5)
+  add_test(NAME mpi.subcomm.np${np}
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_mpi_subcomm_check>)
+  set_tests_properties(mpi.subcomm.np${np} PROPERTIES LABELS mpi TIMEOUT 120 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2)
+endforeach()
+# Parallel reading (.pvtu), series (.pvd) and field lists through the CLI.
+add_test(NAME mpi.pvtu_series
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/pvtu_check.sh $<TARGET_FILE:tetvr_cli> ${MPIEXEC_EXECUTABLE}
+                 ${PROJECT_SOURCE_DIR}/../shared/data ${CMAKE_CURRENT_BINARY_DIR}/output/pvtu)
+set_tests_properties(mpi.pvtu_series PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2
+                     PASS_REGULAR_EXPRESSION "pvtu_check: all passed")
+# Broken pieces: one clear error naming the file, every rank exits, no hang.
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/output)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/output/missing_piece.pvtu
+  "<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\"><PUnstructuredGrid><PPointData/>\n"
+  "<Piece Source=\"pvtu/post_slabs_0.vtu\"/><Piece Source=\"pvtu/no_such_piece.vtu\"/><Piece Source=\"pvtu/post_slabs_2.vtu\"/>\n"
+  "</PUnstructuredGrid></VTKFile>\n")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/output/undeclared_array.pvtu
+  "<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\"><PUnstructuredGrid><PPointData><PDataArray Name=\"Velocity\"/></PPointData>\n"
+  "<Piece Source=\"pvtu/post_slabs_0.vtu\"/><Piece Source=\"pvtu/post_slabs_1.vtu\"/>\n"
+  "</PUnstructuredGrid></VTKFile>\n")
+foreach(bad "missing_piece;no_such_piece.vtu: cannot open" "undeclared_array;lacks point array 'Velocity'")
+  list(GET bad 0 name)
+  list(GET bad 1 want)
+  add_test(NAME mpi.bad_pvtu.${name}.np3
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_cli> render
+                   ${CMAKE_CURRENT_BINARY_DIR}/output/${name}.pvtu --out "")
+  set_tests_properties(mpi.bad_pvtu.${name}.np3 PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT "${TETVR_MPI_ENV}"
+                       PASS_REGULAR_EXPRESSION "${want}" DEPENDS mpi.pvtu_series)
+endforeach()

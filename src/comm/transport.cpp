@@ -67,7 +67,8 @@ void allOrFail(Transport& t, const std::function<void()>& f) {
   if (first >= P) return;
   const int who = int(first);
   std::string msg = t.broadcastString(error.empty() ? "unknown error" : error, who);
-  if (P > 1) msg = "rank " + std::to_string(who) + ": " + msg;
+  const std::string prefix = "rank " + std::to_string(who) + ": ";
+  if (P > 1 && msg.rfind(prefix, 0) != 0) msg = prefix + msg;
   throw InputError(msg);
 }
 

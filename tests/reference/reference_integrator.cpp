@@ -52,7 +52,7 @@ Image referenceRender(const TetMesh& m, const Camera& cam, const TransferFunctio
     for (int k = 0; k < 4; ++k) {
       const Node& nd = m.nodes[m.cells[ci].v[k]];
       P[k] = Vec3(nd.x, nd.y, nd.z);
-      s[k] = nd.s;
+      s[k] = m.cellScalars.empty() ? double(nd.s) : double(m.cellScalars[ci]);  // cell data: constant
     }
     Tet& tt = tets[ci];
     static const int fv[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};

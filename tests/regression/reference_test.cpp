@@ -125,3 +125,37 @@ TEST(Reference, ShuffledCellsGiveTheSameImage) {
   Image s = renderWith(m, cam, tf, 128, 128);
   test::expectImagesClose(s, a, "wing.shuffled", 1e-6, 0);
 }
+
+// Cell data: each cell's value constant over it (the integral is then exact
+// on every segment), through the plain and the near-plane-clipped paths.
+class CellData : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(CellData, MatchesTheReference) {
+  TetMesh m = generateWing(20000);
+  m.cellScalars.resize(m.cells.size());
+  for (size_t c = 0; c < m.cells.size(); ++c) {
+    double s = 0;
+    for (uint32_t v : m.cells[c].v) s += m.nodes[v].s / 4.0;
+    m.cellScalars[c] = float(s);
+  }
+  Bounds b = m.bounds();
+  auto tf = bumpyTf(m.scalarMin, m.scalarMax, b.diagonal());
+  const std::string view = GetParam();
+  Camera cam;
+  if (view == "inside") {
+    cam.position = Vec3(b.lo.x + 0.2 * (b.hi.x - b.lo.x), b.lo.y + 0.3 * (b.hi.y - b.lo.y), b.lo.z + 0.55 * (b.hi.z - b.lo.z));
+    cam.focalPoint = b.center();
+    cam.viewUp = Vec3(0, 0, 1);
+    cam.viewAngle = 60;
+  } else {
+    cam = presetCamera(view == "ortho" ? "+x" : "iso", b, view == "ortho");
+  }
+  Image got = renderWith(m, cam, tf, 72, 64);
+  Image want = test::referenceRender(m, cam, tf, 72, 64);
+  auto d = test::expectImagesClose(got, want, std::string("cells.") + view, 1e-4, 80.0);
+  std::cout << "cell data " << view << ": max " << d.maxAbs << ", PSNR " << d.psnr << " dB\n";
+  // Constant per cell is not the same picture as the point data.
+  Image points = renderWith(generateWing(20000), cam, tf, 72, 64);
+  EXPECT_GT(diffImages(got, points).maxAbs, 1e-3);
+}
+INSTANTIATE_TEST_SUITE_P(Views, CellData, ::testing::Values("persp", "ortho", "inside"));
