@@ -29,6 +29,7 @@ demo: build
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+	./scripts/check-example.sh
 
 test-asan: deps
 	cmake --preset asan
