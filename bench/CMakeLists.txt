@@ -1,5 +1,4 @@
 add_executable(tetvr_bench_render bench_render.cpp)
-target_include_directories(tetvr_bench_render PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(tetvr_bench_render PRIVATE tetvr tetvr_warnings tetvr_fp)
 if(TETVR_BUILD_TESTS)
   add_executable(tetvr_reference_render reference_render.cpp)
