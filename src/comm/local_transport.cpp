@@ -13,6 +13,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <thread>
+#include <unordered_set>
 
 namespace tetvr::comm {
 
@@ -42,6 +43,16 @@ struct LocalGroup::State {
   std::vector<std::deque<Op*>> sends, recvs;
   std::vector<uint64_t> barrierCalls;
   std::map<uint64_t, int> barrierArrivals;
+  std::unordered_set<Op*> live;  // every operation not yet completed and tested (the lock is held)
+
+  Op* track(Op* op) {
+    live.insert(op);
+    return op;
+  }
+  void release(Op* op) {
+    live.erase(op);
+    delete op;
+  }
 
   void checkAbort() const {
     if (aborted) throw std::runtime_error("in-process transport: another rank failed");
@@ -137,7 +148,7 @@ class LocalTransport final : public Transport {
     if (dest < 0 || dest >= size()) throw std::logic_error("in-process transport: no rank " + std::to_string(dest));
     std::lock_guard lk(m_st->mu);
     m_st->checkAbort();
-    auto* s = new Op{Op::Send, dest, m_rank, tag, data, nullptr, bytes};
+    auto* s = m_st->track(new Op{Op::Send, dest, m_rank, tag, data, nullptr, bytes});
     auto& q = m_st->recvs[size_t(dest)];
     // The oldest matching receive. (No earlier send of this rank can match
     // it: it would have matched when the receive was posted. So messages from
@@ -159,7 +170,7 @@ class LocalTransport final : public Transport {
     const uint64_t gen = m_st->barrierCalls[size_t(m_rank)]++;
     ++m_st->barrierArrivals[gen];
     m_st->cv.notify_all();
-    req = {reinterpret_cast<uint64_t>(new Op{Op::Barrier, -1, m_rank, 0, nullptr, nullptr, 0, gen}), true};
+    req = {reinterpret_cast<uint64_t>(m_st->track(new Op{Op::Barrier, -1, m_rank, 0, nullptr, nullptr, 0, gen})), true};
   }
   bool test(Request& req, size_t* bytes) override {
     if (bytes) *bytes = 0;
@@ -191,12 +202,12 @@ class LocalTransport final : public Transport {
     req.active = false;
     if (op->done) {
       if (bytes) *bytes = op->bytes;
-      delete op;
+      m_st->release(op);
       return true;
     }
     auto& q = m_st->recvs[size_t(m_rank)];
     q.erase(std::remove(q.begin(), q.end(), op), q.end());
-    delete op;
+    m_st->release(op);
     return false;
   }
   void send(const void* data, size_t bytes, int dest, int tag) override {
@@ -232,7 +243,7 @@ class LocalTransport final : public Transport {
   void postRecv(Request& req, void* data, size_t capacity, int source, int tag) {
     std::lock_guard lk(m_st->mu);
     m_st->checkAbort();
-    auto* r = new Op{Op::Recv, source, -1, tag, nullptr, data, capacity};
+    auto* r = m_st->track(new Op{Op::Recv, source, -1, tag, nullptr, data, capacity});
     req = {reinterpret_cast<uint64_t>(r), true};
     // The oldest matching send from any (or the named) source.
     auto& q = m_st->sends[size_t(m_rank)];
@@ -252,7 +263,7 @@ class LocalTransport final : public Transport {
     if (op->kind == Op::Barrier) done = m_st->barrierArrivals[op->generation] == size();
     if (!done) return false;
     if (bytes && op->kind == Op::Recv) *bytes = op->bytes;
-    delete op;
+    m_st->release(op);
     req.active = false;
     return true;
   }
@@ -275,11 +286,10 @@ LocalGroup::LocalGroup(int size) : m_state(std::make_shared<State>(size)) {
   if (size < 1) throw std::invalid_argument("LocalGroup: size must be at least 1");
 }
 LocalGroup::~LocalGroup() {
+  // Operations never completed (a rank failed, or a request was dropped).
   std::lock_guard lk(m_state->mu);
-  for (auto& q : m_state->sends)
-    for (Op* o : q) delete o;
-  for (auto& q : m_state->recvs)
-    for (Op* o : q) delete o;
+  for (Op* o : m_state->live) delete o;
+  m_state->live.clear();
 }
 int LocalGroup::size() const { return m_state->size; }
 std::unique_ptr<Transport> LocalGroup::transport(int rank) {
