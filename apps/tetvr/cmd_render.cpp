@@ -222,11 +222,10 @@ void addRender(CLI::App& app) {
           allOrFail(world, [&] {
             values = share.field(TetrahedralizeOptions{fields[fi], o->mergePoints, o->cellToPoint});
           });
-          MeshShare v;
-          v.mesh = std::move(values);
-          v.path = steps[s];
-          v.mesh.field = world.broadcastString(v.mesh.field, 0);
-          renderer->setScalars(v.part());
+          values.field = world.broadcastString(values.field, 0);
+          MeshPart part = viewAsPart(values);
+          part.source = steps[s];
+          renderer->setScalars(part);
           tSet += world.wtime() - t0;
         }
         // One TF per field, from the first step (frames comparable over time).

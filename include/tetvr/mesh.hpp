@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "tetvr/mesh_part.hpp"
 #include "tetvr/types.hpp"
 #include "tetvr/vec3.hpp"
 
@@ -120,6 +121,13 @@ TetMesh tetrahedralize(const UnstructuredGrid& grid, const TetrahedralizeOptions
 // Convenience: readMesh + tetrahedralize.
 TetMesh loadTetMesh(const std::string& path, const TetrahedralizeOptions& options,
                     TetrahedralizeReport* report = nullptr);
+
+// A TetMesh as a renderer's part: views of its nodes, cells and point or cell
+// scalars, its nodes ordered by index (NodeOrder::PointIndex). Valid while
+// the mesh lives; an empty mesh gives an empty part.
+MeshPart viewAsPart(const TetMesh& mesh);
+// Appends `piece` (its node indices shifted past `into`'s nodes).
+void appendMesh(TetMesh& into, const TetMesh& piece);
 
 // Writes a TetMesh as VTK XML (.vtu, appended raw, optionally zlib-compressed).
 void writeVtu(const std::string& path, const TetMesh& mesh, bool compress = true);

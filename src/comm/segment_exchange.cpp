@@ -3,6 +3,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <stdexcept>
 #include <cstdint>
 #include <random>
 #include <sched.h>
@@ -54,9 +55,9 @@ struct SegmentExchange::Impl {
 
 SegmentExchange::SegmentExchange(Transport& transport, const ExchangeOptions& o, Deliver deliver, Drain drain)
     : m_impl(new Impl), m_depth(o.depth), m_nbuf(o.buffers) {
-  if (o.depth < 1) throw InputError("--buffer-depth must be at least 1");
-  if (o.buffers < 1) throw InputError("--buffers must be at least 1");
-  if (size_t(o.depth) * sizeof(RaySegment) > size_t(1) << 30) throw InputError("--buffer-depth is too large");
+  // (RenderOptions::validate() has checked the user's settings.)
+  if (o.depth < 1 || o.buffers < 1 || size_t(o.depth) * sizeof(RaySegment) > size_t(1) << 30)
+    throw std::logic_error("SegmentExchange: buffer depth or count out of range");
   Impl& m = *m_impl;
   m.t = &transport;
   m.rank = transport.rank();
@@ -180,8 +181,11 @@ void SegmentExchange::finish() {
   while (true) {
     bool progressed = pollAs(false) > 0;
     if (!inBarrier) {
-      bool done = true;
-      for (auto& r : m.sendReq) done = done && m.t->test(r);
+      // One progress call for all sends (as MPI_Testall), not one per request.
+      m.indices.clear();
+      m.bytes.clear();
+      m.t->testSome(m.sendReq, m.indices, m.bytes);
+      const bool done = std::none_of(m.sendReq.begin(), m.sendReq.end(), [](const Request& r) { return r.active; });
       if (done) {
         // Every message this rank sent has been matched: join the consensus.
         if (m.tl) m.tl->to(Component::SyncWait);

@@ -7,34 +7,16 @@
 namespace tetvr {
 
 MeshPart MeshShare::part() const {
-  MeshPart p;
-  const TetMesh& m = mesh;
-  if (!m.cells.empty()) {
-    p.points = ArrayView::of(&m.nodes[0].x, m.nodes.size(), 3, sizeof(Node));
-    p.tets = ArrayView::of(&m.cells[0].v[0], m.cells.size(), 4, sizeof(Cell));
-    if (m.cellScalars.empty()) p.pointScalars = ArrayView::of(&m.nodes[0].s, m.nodes.size(), 1, sizeof(Node));
-  }
-  if (!m.cellScalars.empty()) p.cellScalars = ArrayView::of<float>(m.cellScalars);
+  MeshPart p = viewAsPart(mesh);
   if (!globalIds.empty()) p.globalNodeIds = ArrayView::of<uint64_t>(globalIds);
   p.order = order;
-  p.field = m.field;
   p.source = path;
   return p;
 }
 
 TetMesh MeshShare::field(const TetrahedralizeOptions& options) const {
   TetMesh out;
-  for (const UnstructuredGrid& g : grids) {
-    TetMesh piece = tetrahedralize(g, options);
-    const uint32_t base = uint32_t(out.nodes.size());
-    out.nodes.insert(out.nodes.end(), piece.nodes.begin(), piece.nodes.end());
-    for (Cell c : piece.cells) {
-      for (auto& v : c.v) v += base;
-      out.cells.push_back(c);
-    }
-    out.cellScalars.insert(out.cellScalars.end(), piece.cellScalars.begin(), piece.cellScalars.end());
-    out.field = piece.field;
-  }
+  for (const UnstructuredGrid& g : grids) appendMesh(out, tetrahedralize(g, options));
   return out;
 }
 
@@ -162,16 +144,8 @@ void readPieces(MeshShare& share, const std::string& path, const ReadOptions& op
     for (size_t k = 0; k < grids.size(); ++k) {
       canonicalPointOrder(grids[k], anyIds ? &ids[k] : nullptr);
       TetrahedralizeReport rep;
-      TetMesh piece = tetrahedralize(grids[k], options.tetrahedralize, &rep);
-      const uint32_t base = uint32_t(share.mesh.nodes.size());
-      share.mesh.nodes.insert(share.mesh.nodes.end(), piece.nodes.begin(), piece.nodes.end());
-      for (Cell c : piece.cells) {
-        for (auto& v : c.v) v += base;
-        share.mesh.cells.push_back(c);
-      }
-      share.mesh.cellScalars.insert(share.mesh.cellScalars.end(), piece.cellScalars.begin(), piece.cellScalars.end());
+      appendMesh(share.mesh, tetrahedralize(grids[k], options.tetrahedralize, &rep));
       if (anyIds) share.globalIds.insert(share.globalIds.end(), ids[k].begin(), ids[k].end());
-      share.mesh.field = piece.field;
       if (k == 0) {
         share.report = rep;
       } else {

@@ -27,7 +27,7 @@ void writePvtu(const std::string& pvtuPath, const UnstructuredGrid& g, int piece
     }
     std::vector<size_t> order(nc);
     std::iota(order.begin(), order.end(), size_t(0));
-    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return key[a] < key[b]; });
+    std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) { return key[x] < key[y]; });
     for (size_t i = 0; i < nc; ++i) pieceOf[order[i]] = int(i * size_t(pieces) / nc);
   }
   const auto slash = pvtuPath.find_last_of('/');

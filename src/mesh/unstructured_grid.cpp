@@ -82,4 +82,29 @@ Bounds TetMesh::bounds() const {
   return b;
 }
 
+MeshPart viewAsPart(const TetMesh& m) {
+  MeshPart p;
+  if (!m.cells.empty()) {
+    p.points = ArrayView::of(&m.nodes[0].x, m.nodes.size(), 3, sizeof(Node));
+    p.tets = ArrayView::of(&m.cells[0].v[0], m.cells.size(), 4, sizeof(Cell));
+    if (m.cellScalars.empty()) p.pointScalars = ArrayView::of(&m.nodes[0].s, m.nodes.size(), 1, sizeof(Node));
+  }
+  if (!m.cellScalars.empty()) p.cellScalars = ArrayView::of<float>(m.cellScalars);
+  p.order = NodeOrder::PointIndex;
+  p.field = m.field;
+  return p;
+}
+
+void appendMesh(TetMesh& into, const TetMesh& piece) {
+  const uint32_t base = uint32_t(into.nodes.size());
+  into.nodes.insert(into.nodes.end(), piece.nodes.begin(), piece.nodes.end());
+  into.cells.reserve(into.cells.size() + piece.cells.size());
+  for (Cell c : piece.cells) {
+    for (auto& v : c.v) v += base;
+    into.cells.push_back(c);
+  }
+  into.cellScalars.insert(into.cellScalars.end(), piece.cellScalars.begin(), piece.cellScalars.end());
+  into.field = piece.field;
+}
+
 }  // namespace tetvr

@@ -7,7 +7,7 @@
 namespace tetvr::partition {
 
 KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, const std::vector<uint64_t>& cellIds) {
-  if (nregions < 1) throw InputError("--regions must be at least 1");
+  if (nregions < 1) throw InputError("regions must be at least 1");
   const size_t n = mesh.cells.size();
   std::vector<float> centroid(n * 3);
   for (size_t c = 0; c < n; ++c)

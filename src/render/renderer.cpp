@@ -18,21 +18,6 @@
 
 namespace tetvr {
 
-
-namespace {
-// The TetMesh constructor's view of a mesh: its nodes ordered by index.
-MeshPart partOf(const TetMesh& mesh) {
-  MeshPart p;
-  p.points = ArrayView::of(&mesh.nodes[0].x, mesh.nodes.size(), 3, sizeof(Node));
-  p.tets = ArrayView::of(&mesh.cells[0].v[0], mesh.cells.size(), 4, sizeof(Cell));
-  if (mesh.cellScalars.empty()) p.pointScalars = ArrayView::of(&mesh.nodes[0].s, mesh.nodes.size(), 1, sizeof(Node));
-  else p.cellScalars = ArrayView::of<float>(mesh.cellScalars);
-  p.order = NodeOrder::PointIndex;
-  p.field = mesh.field;
-  return p;
-}
-}  // namespace
-
 void RenderOptions::validate() const {
   if (width < 1 || height < 1 || width > 32768 || height > 32768)
     throw InputError("image size " + std::to_string(width) + "x" + std::to_string(height) +
@@ -114,15 +99,7 @@ Renderer::Renderer(const MeshPart& part, const RenderOptions& options, Transport
   m_impl->build(part, options, transport);
 }
 Renderer::Renderer(const TetMesh& mesh, const RenderOptions& options, Transport* transport) : m_impl(new Impl) {
-  if (mesh.cells.empty()) {
-    MeshPart empty;
-    empty.order = NodeOrder::PointIndex;
-    empty.field = mesh.field;
-    if (!mesh.cellScalars.empty()) empty.cellScalars = ArrayView::of<float>(mesh.cellScalars);
-    m_impl->build(empty, options, transport);
-  } else {
-    m_impl->build(partOf(mesh), options, transport);
-  }
+  m_impl->build(viewAsPart(mesh), options, transport);
 }
 
 Renderer::~Renderer() = default;

@@ -19,7 +19,11 @@ for mode in slabs round-robin; do
     done
   done
 done
-# A series: the same mesh twice as a .pvd (two steps), and two fields.
+# A series: the same mesh twice as a .pvd (two steps, listed out of time
+# order). Both steps hold the same values, so this checks the collection and
+# the step path; that setScalars lands new values on the right nodes is
+# checked by --field a,b below (two different fields of one mesh) and by the
+# unit tests Splits/Decomposition.* (against a freshly built renderer).
 cat > "$out/series.pvd" <<PVD
 <?xml version="1.0"?>
 <VTKFile type="Collection" version="0.1"><Collection>

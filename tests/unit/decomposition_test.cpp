@@ -162,7 +162,9 @@ TEST_P(Decomposition, ImageDoesNotDependOnTheSplit) {
     test::expectImagesClose(got[i], want[i], name + ".view" + std::to_string(i), 1e-6, 100);
     // Bit for bit where nothing differs from the single process: one rank,
     // ids in the file's order, the cells in their order.
-    if (c.ranks == 1 && c.ids) EXPECT_EQ(got[i].rgba, want[i].rgba) << name << " view " << i;
+    if (c.ranks == 1 && c.ids) {
+      EXPECT_EQ(got[i].rgba, want[i].rgba) << name << " view " << i;
+    }
   }
   test::expectImagesClose(gotNext, wantNext, name + ".setScalars", 1e-6, 100);
 }
