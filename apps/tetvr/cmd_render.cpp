@@ -49,7 +49,8 @@ std::string flagMessage(std::string msg) {
   static const std::pair<const char*, const char*> kFlags[] = {
       {"regions", "--regions"},           {"buffer depth", "--buffer-depth"},         {"buffers", "--buffers"},
       {"poll interval", "--poll-interval"}, {"sync interval", "--sync-interval"},     {"interleave", "--interleave"},
-      {"early termination", "--early-termination"}, {"image size", "--size"}};
+      {"early termination", "--early-termination"}, {"image size", "--size"}, {"threads", "--threads"},
+      {"band rows", "--band-rows"}};
   for (auto [lib, flag] : kFlags)
     if (msg.rfind(lib, 0) == 0) return flag + msg.substr(std::string(lib).size());
   return msg;
@@ -85,7 +86,7 @@ void addRender(CLI::App& app) {
     std::string interleave = "scanline", distribution = "auto";
     double zoom = 1.0, early = 0.999999;
     bool parallel = false, mergePoints = false, tfRescale = false, table = true, cellToPoint = false;
-    int regions = 64, depth = -1, buffers = 2, poll = 16, sync = 1000, orbit = 0;
+    int regions = 64, depth = -1, buffers = 2, poll = 16, sync = 1000, orbit = 0, threads = 0, bandRows = 0;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("mesh", o->meshes,
@@ -121,6 +122,9 @@ void addRender(CLI::App& app) {
   cmd->add_option("--early-termination", o->early,
                   "Opacity at which a run hides what lies behind it (1 disables; max error 1 - value)")
       ->capture_default_str();
+  cmd->add_option("--threads", o->threads,
+                  "Threads per rank (default: $TETVR_THREADS, else the CPUs this process may run on)");
+  cmd->add_option("--band-rows", o->bandRows, "Image rows per thread band (default: about 16 bands per thread, 2-32 rows)");
   cmd->add_flag("!--no-table", o->table, "Do not print the per-component time table at the end");
   cmd->callback([o] {
     Transport& world = cli::world();
@@ -132,6 +136,7 @@ void addRender(CLI::App& app) {
     if (o->depth != -1 && o->depth < 1) throw InputError("--buffer-depth must be at least 1");
     ropt.regions = o->regions, ropt.earlyTermination = o->early, ropt.bufferDepth = o->depth > 0 ? o->depth : 0;
     ropt.buffers = o->buffers, ropt.pollInterval = o->poll, ropt.syncInterval = o->sync;
+    ropt.threads = o->threads, ropt.bandRows = o->bandRows;
     try {
       ropt.interleave = parseInterleave(o->interleave);
       ropt.validate();

@@ -16,12 +16,15 @@ Transport& world() { return *g_world; }
 }  // namespace tetvr::cli
 
 namespace {
-// MPI_Init / MPI_Finalize around the program.
+// MPI_Init_thread / MPI_Finalize around the program. The renderer's threads
+// each drive their own exchange, so ask for MPI_THREAD_MULTIPLE; with less,
+// ranks draw with one thread (Transport::concurrent).
 struct MpiSession {
   MpiSession(int* argc, char*** argv) {
     int done = 0;
     MPI_Initialized(&done);
-    if (!done) MPI_Init(argc, argv);
+    int provided = 0;
+    if (!done) MPI_Init_thread(argc, argv, MPI_THREAD_MULTIPLE, &provided);
   }
   ~MpiSession() {
     int fin = 0;

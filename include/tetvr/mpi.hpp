@@ -7,8 +7,11 @@
 //
 // The transport duplicates the communicator, so tetvr's messages never meet
 // the caller's, and it frees the duplicate when destroyed (before
-// MPI_Finalize). MPI must be initialised by the caller; a renderer's threads
-// make MPI calls only from the thread that calls Renderer::render.
+// MPI_Finalize). MPI must be initialised by the caller. A renderer with
+// several threads per rank gives each thread a duplicate communicator and
+// the threads call MPI at once: that needs MPI_Init_thread with
+// MPI_THREAD_MULTIPLE; with a lower level granted the ranks draw with one
+// thread each (or, if threads were asked for explicitly, the renderer throws).
 #pragma once
 #include <mpi.h>
 

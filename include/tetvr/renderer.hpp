@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "tetvr/camera.hpp"
 #include "tetvr/image.hpp"
@@ -41,13 +42,27 @@ struct RenderOptions {
   int buffers = 2;                     // buffers per destination
   int pollInterval = 16;               // cells between polls for arrived buffers
   int syncInterval = 1000;             // cells per rank between checkpoints (0: none)
+  // Threads per rank: 0 picks defaultThreadCount(). Each thread draws
+  // interleaved bands of `bandRows` image rows (0: automatic, see
+  // bandRowsFor); the image does not depend on either.
+  int threads = 0;
+  int bandRows = 0;
 
   // Throws InputError naming the setting (in the library's terms) if any is out of range.
   void validate() const;
   // The buffer depth used at P ranks: bufferDepth, or fewer, larger messages
   // for few ranks and smaller ones for many (section 6): 4000 / P in [64, 4000].
   int bufferDepthFor(int ranks) const;
+  // The band height for T threads: bandRows, or about 16 bands per thread,
+  // within [2, 32] rows (docs/parallel.md).
+  int bandRowsFor(int threads) const;
 };
+
+// The threads a renderer uses by default: $TETVR_THREADS if set (an
+// InputError if it is not a count in [1, 1024]), else the CPUs this process
+// may run on (its affinity mask, so `taskset` and `mpiexec --bind-to` are
+// respected).
+int defaultThreadCount();
 
 // Where a rank's frame time went: the paper's eleven components, in seconds.
 // They tile the frame's wall time (docs/stats.md).
@@ -68,6 +83,15 @@ struct FrameTimes {
   }
 };
 
+// One thread's share of a rank's frame.
+struct ThreadStats {
+  double scan = 0;         // t_scvt of this thread
+  double merge = 0;        // t_merge of this thread
+  double busy = 0;         // its time less the waits (send, receive, sync)
+  uint64_t setups = 0;     // cells it set up for rasterisation
+  uint64_t segments = 0;   // segments it generated
+};
+
 // One rank's frame.
 struct FrameStats {
   FrameTimes times;
@@ -79,6 +103,12 @@ struct FrameStats {
   uint64_t received = 0;  // merged into this rank's pixels (own and received)
   uint64_t merges = 0, dropped = 0, composited = 0, peakRuns = 0;
   uint64_t peakMemoryBytes = 0;
+  // The rank's threads (the components above are their mean, plus the time
+  // the first to finish waited for the last, under sync_wait).
+  std::vector<ThreadStats> threads;
+  uint64_t setups = 0;            // cell set-ups over the threads
+  uint64_t duplicatedSetups = 0;  // set-ups of cells another thread set up too
+  double threadImbalance = 1;     // max / mean of the threads' busy time
   // Over all ranks (equal to this rank's values for one rank).
   uint64_t totalSegments = 0, totalSent = 0, totalReceived = 0, maxPeakRuns = 0;
 };
@@ -93,6 +123,9 @@ struct SetupStats {
   uint64_t inverted = 0;        // re-oriented input cells (this rank)
   uint64_t bytesReceived = 0;   // cell and node records from other ranks
   uint64_t totalCells = 0;      // over all ranks
+  int threads = 1;              // threads per rank
+  int bandRows = 0;             // rows per band (0: one thread draws every row)
+  std::string threadNote;       // why fewer threads than asked for, if so
 };
 
 class Renderer {

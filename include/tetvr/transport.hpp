@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -65,6 +66,14 @@ class Transport {
   virtual void send(const void* data, size_t bytes, int dest, int tag) = 0;
   virtual void recv(void* data, size_t bytes, int source, int tag) = 0;
 
+  // Threads. A renderer with T threads per rank gives each thread its own
+  // channel, a duplicate of this transport (collective, same ranks, messages
+  // never meet this transport's), and the threads use their channels at the
+  // same time. `concurrent()`: whether duplicates may be used so (for MPI:
+  // the library granted MPI_THREAD_SERIALIZED or MULTIPLE).
+  virtual bool concurrent() const { return false; }
+  virtual std::unique_ptr<Transport> duplicate();
+
   // --- typed helpers over the collectives ------------------------------------
   void allreduceSum(std::span<double> v) { allreduce(v, ReduceOp::Sum); }
   void allreduceMin(std::span<double> v) { allreduce(v, ReduceOp::Min); }
@@ -99,6 +108,8 @@ class SerialTransport final : public Transport {
   bool cancelReceive(Request& r, size_t*) override;
   void send(const void*, size_t, int, int) override;
   void recv(void*, size_t, int, int) override;
+  bool concurrent() const override { return true; }
+  std::unique_ptr<Transport> duplicate() override { return std::make_unique<SerialTransport>(); }
 };
 
 // Runs `f` on rank 0 and shares its outcome: if it threw, every rank throws

@@ -44,6 +44,25 @@ struct LocalGroup::State {
   std::vector<uint64_t> barrierCalls;
   std::map<uint64_t, int> barrierArrivals;
   std::unordered_set<Op*> live;  // every operation not yet completed and tested (the lock is held)
+  // Duplicates (Transport::duplicate), the k-th made by each rank's k-th call.
+  std::vector<std::shared_ptr<State>> children;
+  std::vector<size_t> duplicates = std::vector<size_t>(size_t(size), 0);
+
+  // Ends this group and its duplicates.
+  void abort() {
+    std::vector<std::shared_ptr<State>> kids;
+    {
+      std::lock_guard lk(mu);
+      aborted = true;
+      cv.notify_all();
+      kids = children;
+    }
+    for (auto& k : kids) k->abort();
+  }
+  ~State() {
+    // Operations never completed (a rank failed, or a request was dropped).
+    for (Op* o : live) delete o;
+  }
 
   Op* track(Op* op) {
     live.insert(op);
@@ -215,6 +234,14 @@ class LocalTransport final : public Transport {
     issend(r, data, bytes, dest, tag);
     wait(r);
   }
+  bool concurrent() const override { return true; }
+  std::unique_ptr<Transport> duplicate() override {
+    std::lock_guard lk(m_st->mu);
+    m_st->checkAbort();
+    const size_t k = m_st->duplicates[size_t(m_rank)]++;
+    if (k == m_st->children.size()) m_st->children.push_back(std::make_shared<LocalGroup::State>(m_st->size));
+    return std::make_unique<LocalTransport>(m_st->children[k], m_rank);
+  }
   void recv(void* data, size_t bytes, int source, int tag) override {
     Request r;
     postRecv(r, data, bytes, source, tag);
@@ -285,22 +312,13 @@ class LocalTransport final : public Transport {
 LocalGroup::LocalGroup(int size) : m_state(std::make_shared<State>(size)) {
   if (size < 1) throw std::invalid_argument("LocalGroup: size must be at least 1");
 }
-LocalGroup::~LocalGroup() {
-  // Operations never completed (a rank failed, or a request was dropped).
-  std::lock_guard lk(m_state->mu);
-  for (Op* o : m_state->live) delete o;
-  m_state->live.clear();
-}
+LocalGroup::~LocalGroup() = default;
 int LocalGroup::size() const { return m_state->size; }
 std::unique_ptr<Transport> LocalGroup::transport(int rank) {
   if (rank < 0 || rank >= m_state->size) throw std::invalid_argument("LocalGroup: no rank " + std::to_string(rank));
   return std::make_unique<LocalTransport>(m_state, rank);
 }
-void LocalGroup::abort() {
-  std::lock_guard lk(m_state->mu);
-  m_state->aborted = true;
-  m_state->cv.notify_all();
-}
+void LocalGroup::abort() { m_state->abort(); }
 
 void LocalGroup::run(int size, const std::function<void(Transport&)>& f) {
   LocalGroup group(size);

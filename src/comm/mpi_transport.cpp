@@ -56,6 +56,15 @@ class MpiTransport final : public Transport {
   int size() const override { return m_size; }
   double wtime() const override { return MPI_Wtime(); }
 
+  // Threads use their duplicates at once only where the library allows any
+  // thread to call at any time (MPI_THREAD_MULTIPLE).
+  bool concurrent() const override {
+    int level = MPI_THREAD_SINGLE;
+    MPI_Query_thread(&level);
+    return level == MPI_THREAD_MULTIPLE;
+  }
+  std::unique_ptr<Transport> duplicate() override { return std::make_unique<MpiTransport>(m_comm); }
+
   void allreduce(std::span<double> v, ReduceOp op) override {
     comm::checkMpi(MPI_Allreduce(MPI_IN_PLACE, v.data(), toCount(v.size(), "MPI_Allreduce"), MPI_DOUBLE, toMpi(op), m_comm),
                    "MPI_Allreduce");

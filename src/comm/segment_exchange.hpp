@@ -7,6 +7,16 @@
 // the rank keeps receiving and merging until one completes: that is what makes
 // the scheme deadlock-free (every rank always drains its input).
 //
+// Every message ends with one trailer record: the sender's rank and its
+// frontier, a bound below every segment it will still send to this
+// destination (segments travel in visiting order and messages never overtake
+// each other). The receiver merges each pixel's segments in the frame's
+// visiting order as far as all the frontiers allow (render/ordered_merge.hpp),
+// so the image is the one-process image bit for bit. A destination that got
+// no message since the previous checkpoint is sent a note at the next (a
+// trailer alone: the segment buffers and so the message counts stay as the
+// scale model predicts), so no frontier lags more than two checkpoints.
+//
 // Termination (Hoefler, Siebert and Lumsdaine's non-blocking consensus): once
 // a rank has no cells left it flushes its partial buffers and keeps merging;
 // when all its synchronous sends have been matched it enters a non-blocking
@@ -40,11 +50,14 @@ struct ExchangeCounters {
   uint64_t segmentsSent = 0, segmentsReceived = 0;
   uint64_t messagesSent = 0, messagesReceived = 0, bytesSent = 0;
   uint64_t blockedSends = 0;  // times every buffer to a destination was in flight
+  uint64_t notesSent = 0;     // frontier-only messages to quiet destinations (not in messagesSent)
 };
 
 class SegmentExchange {
  public:
-  using Deliver = std::function<void(const RaySegment*, size_t)>;
+  // The segments of one arrived buffer from `source`, and its frontier: every
+  // segment `source` sends later has order >= frontier (UINT32_MAX: none).
+  using Deliver = std::function<void(int source, const RaySegment*, size_t, uint32_t frontier)>;
   using Drain = std::function<void()>;
   // `deliver` takes the segments of each arrived buffer; `drain` (optional)
   // is called inside the waits after buffers arrived, to merge what can be
@@ -58,10 +71,11 @@ class SegmentExchange {
   // exchange is charged to `timeline` (poll, send, recv, the waits; delivered
   // segments are merged under t_merge).
   void beginFrame(stats::Timeline* timeline);
-  // Appends a segment for rank `dest` (never this rank).
+  // Appends a segment for rank `dest` (never this rank); a rank's segments to
+  // one destination come in visiting order (non-decreasing s.order).
   void push(int dest, const RaySegment& s) {
     Out& o = m_out[size_t(dest)];
-    RaySegment* d = &m_storage[(size_t(dest) * size_t(m_nbuf) + size_t(o.slot)) * size_t(m_depth) + o.n];
+    RaySegment* d = &m_storage[(size_t(dest) * size_t(m_nbuf) + size_t(o.slot)) * size_t(m_slot) + o.n];
 #if defined(__SSE2__)
     // Streaming stores: the buffer was last read by the receiving core (the
     // transfer is a single copy by the receiver), so plain stores would first
@@ -81,7 +95,7 @@ class SegmentExchange {
 #else
     *d = s;
 #endif
-    if (++o.n == uint32_t(m_depth)) sendCurrent(dest);
+    if (++o.n == uint32_t(m_depth)) sendCurrent(dest, s.order);
   }
   // Merges every buffer that has arrived; returns how many. The test is
   // charged to t_poll, or, inside a wait, to that wait.
@@ -90,8 +104,9 @@ class SegmentExchange {
   void finish();
   // Every rank calls this at the same points of a frame: it merges what
   // arrives until all ranks have reached the point (a non-blocking barrier),
-  // which bounds how far the ranks drift apart.
-  void checkpoint();
+  // which bounds how far the ranks drift apart. `frontier`: every segment
+  // this rank pushes after the checkpoint has order >= frontier.
+  void checkpoint(uint32_t frontier);
   const ExchangeCounters& counters() const { return m_counters; }
   int depth() const { return m_depth; }
 
@@ -99,14 +114,17 @@ class SegmentExchange {
   struct Out {
     uint32_t n = 0;
     int slot = 0;
+    bool quiet = true;  // nothing sent to this destination since the last checkpoint
   };
-  void sendCurrent(int dest);
+  void sendCurrent(int dest, uint32_t frontier);
+  void sendNote(int dest, uint32_t frontier);
   size_t pollAs(bool chargePoll);
   struct Impl;
   std::unique_ptr<Impl> m_impl;
   std::vector<Out> m_out;
   std::vector<RaySegment> m_storage;
   int m_depth, m_nbuf;
+  int m_slot;  // records per buffer: m_depth segments and the trailer
   bool m_stream = false;  // the send buffers are 16-byte aligned (streaming stores)
   ExchangeCounters m_counters;
 };

@@ -32,6 +32,10 @@ std::string Transport::broadcastString(const std::string& s, int root) {
   return out;
 }
 
+std::unique_ptr<Transport> Transport::duplicate() {
+  throw std::logic_error("this transport cannot be duplicated for threads");
+}
+
 bool Transport::any(bool flag) {
   double v = flag ? 1.0 : 0.0;
   allreduceMax(std::span<double>(&v, 1));

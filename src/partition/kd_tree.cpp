@@ -137,6 +137,11 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, const std::vect
   std::vector<double> bnd(8 * R);
   for (size_t r = 0; r < R; ++r) {
     KdRegion& reg = tree.regions[r];
+    // A region's cells in global id order: the serial visiting order, which
+    // the ordered merge relies on (each rank's segments come in that order).
+    auto& mem = members[r];
+    auto byId = [&](uint32_t a, uint32_t b) { return globalId(a) < globalId(b); };
+    if (!std::is_sorted(mem.begin(), mem.end(), byId)) std::sort(mem.begin(), mem.end(), byId);
     reg.begin = uint32_t(cells.size());
     Bounds b;
     double idLo = 1e300, idHi = -1e300;

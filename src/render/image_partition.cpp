@@ -17,12 +17,13 @@ const char* interleaveName(Interleave i) { return i == Interleave::Scanline ? "s
 
 namespace tetvr::render {
 
-ImagePartition::ImagePartition(int W, int H, int P, int rank, Interleave mode)
+ImagePartition::ImagePartition(int W, int H, int P, int rank, Interleave mode, const RowBands& rows)
     : m_W(W), m_H(H), m_P(P), m_rank(rank), m_mode(mode) {
   m_rowOwner.resize(size_t(H));
   m_rowShift.resize(size_t(H));
   m_rowBase.resize(size_t(H));
   m_rowFirst.resize(size_t(H));
+  m_rowCount.resize(size_t(H));
   uint32_t q = uint32_t(std::max(1.0, std::floor(std::sqrt(double(P)))));
   size_t base = 0;
   for (int y = 0; y < H; ++y) {
@@ -31,13 +32,17 @@ ImagePartition::ImagePartition(int W, int H, int P, int rank, Interleave mode)
     uint32_t shift = uint32_t((uint64_t(y) * q) % uint64_t(P));
     m_rowShift[size_t(y)] = shift;
     m_rowBase[size_t(y)] = uint32_t(base);
+    size_t n = 0;
     if (mode == Interleave::Scanline) {
-      if (y % P == rank) base += size_t(W);
+      if (y % P == rank) n = size_t(W);
     } else {
       uint32_t first = (uint32_t(rank) + uint32_t(P) - shift) % uint32_t(P);  // smallest x with owner == rank
       m_rowFirst[size_t(y)] = first;
-      if (first < uint32_t(W)) base += (uint32_t(W) - 1 - first) / uint32_t(P) + 1;
+      if (first < uint32_t(W)) n = (uint32_t(W) - 1 - first) / uint32_t(P) + 1;
     }
+    if (!rows.owns(y)) n = 0;
+    m_rowCount[size_t(y)] = uint32_t(n);
+    base += n;
   }
   m_owned = base;
 }

@@ -35,7 +35,7 @@ ScaleModel::ScaleModel(const TetMesh& mesh, const Camera& camera, const Transfer
   };
   for (size_t i = 0; i < mesh.cells.size(); ++i) {
     current = uint32_t(i);
-    render::scanConvertCell(fc, mesh.cells[i], mesh.cellScalars.empty() ? nullptr : &mesh.cellScalars[i], sink, k,
+    render::scanConvertCell(fc, mesh.cells[i], mesh.cellScalars.empty() ? nullptr : &mesh.cellScalars[i], {}, sink, k,
                             scratch);
   }
 }

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "render/int128.hpp"
+#include "render/row_bands.hpp"
 #include "tetvr/types.hpp"
 #include "transfer/preintegrator.hpp"
 #include "view/view_transform.hpp"
@@ -35,6 +36,9 @@ struct ScanCounters {
   uint64_t culled = 0;     // cells that cover no pixel centre
   uint64_t clipped = 0;    // cells crossing the near plane
   uint64_t segments = 0;   // segments generated
+  uint64_t setups = 0;     // cells set up for rasterisation (edges, faces)
+  uint64_t primary = 0;    // of those, cells whose first row lies in these rows' bands
+  uint64_t skipped = 0;    // cells on the image that touch none of these rows
 };
 
 // Sorts four ids ascending; returns +1 for an even permutation, -1 for odd.
@@ -199,7 +203,7 @@ inline bool emitQuad(const FrameContext& f, int x, int y, __m256d hF, __m256d hs
 
 template <class Int, class Sink>
 void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, const float* constant, int x0, int x1, int y0,
-                  int y1, Sink& sink, ScanCounters& kc) {
+                  int y1, const RowBands& rows, Sink& sink, ScanCounters& kc) {
   const view::ProjectedNode* P[4] = {&f.proj[id[0]], &f.proj[id[1]], &f.proj[id[2]], &f.proj[id[3]]};
   // Cell data: the same positions and depths (so faces still meet bit for
   // bit), the scalar constant: hs = c (orthographic) or c h (perspective).
@@ -215,7 +219,7 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, const 
   Int X[4], Y[4];
   for (int i = 0; i < 4; ++i) X[i] = Int(P[i]->X), Y[i] = Int(P[i]->Y);
   Int dx[6], dy[6], Erow[6], sx[6], sy[6], tie[6];
-  const Int px0 = Int(x0) * one, py0 = Int(y0) * one;
+  const Int px0 = Int(x0) * one, py0 = Int(rows.next(y0)) * one;
   for (int e = 0; e < 6; ++e) {
     int a = kEdgeA[e], b = kEdgeB[e];
     dx[e] = X[b] - X[a];
@@ -261,7 +265,13 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, const 
   // and so the front and back faces, are constant. Only the pixels inside the
   // projection are visited.
   const int n = x1 - x0 + 1;
-  for (int y = y0; y <= y1; ++y) {
+  for (int y = rows.next(y0); y <= y1; ++y) {
+    if (!rows.all() && !rows.owns(y)) {  // the next band of these rows (edge functions step exactly)
+      const int to = rows.next(y);
+      if (to > y1) break;
+      for (int e = 0; e < 6; ++e) Erow[e] += Int(to - y) * sy[e];
+      y = to;
+    }
     unsigned bits = 0;
     int brk[6], flips[6], m = 0;  // the edges that flip on this row, by breakpoint
     for (int e = 0; e < 6; ++e) {
@@ -336,11 +346,12 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, const 
   }
 }
 
-// Scan-converts one cell into segments passed to sink(x, y, zin, zout, rgba).
-// `constant`: the cell's value (cell data), or null (point data).
+// Scan-converts one cell into segments passed to sink(x, y, zin, zout, rgba),
+// for the pixels of `rows` only. `constant`: the cell's value (cell data), or
+// null (point data).
 template <class Sink>
-void scanConvertCell(const FrameContext& f, const Cell& cell, const float* constant, Sink& sink, ScanCounters& k,
-                     std::vector<RaySegment>& scratch) {
+void scanConvertCell(const FrameContext& f, const Cell& cell, const float* constant, const RowBands& rows, Sink& sink,
+                     ScanCounters& k, std::vector<RaySegment>& scratch) {
   ++k.cells;
   // Culling first (most cells of a large mesh cover no pixel centre), from
   // the nodes in any order; the ids are sorted only for cells drawn.
@@ -353,14 +364,19 @@ void scanConvertCell(const FrameContext& f, const Cell& cell, const float* const
   uint32_t id[4] = {v[0], v[1], v[2], v[3]};
   if (nbehind > 0) {
     const int sigma = sortIds(id);  // cells are stored positively oriented
+    // (Rare: the camera is inside the mesh. Every thread clips the cell and
+    // keeps the segments on its rows.)
     ++k.clipped;
+    ++k.setups;
+    if (rows.index == 0) ++k.primary;
     scratch.clear();
     scanConvertClipped(f, id, sigma, constant, scratch);
     for (auto& s : scratch) {
+      if (!rows.all() && !rows.owns(int(pixelY(s.pixel)))) continue;
       float rgba[4] = {s.r, s.g, s.b, s.a};
       sink(pixelX(s.pixel), pixelY(s.pixel), s.zin, s.zout, rgba);
+      ++k.segments;
     }
-    k.segments += scratch.size();
     return;
   }
   int64_t minX = f.proj[v[0]].X, maxX = minX, minY = f.proj[v[0]].Y, maxY = minY;
@@ -376,13 +392,19 @@ void scanConvertCell(const FrameContext& f, const Cell& cell, const float* const
     ++k.culled;
     return;
   }
+  if (rows.next(int(y0)) > y1) {
+    ++k.skipped;
+    return;
+  }
+  ++k.setups;
+  if (rows.all() || rows.owns(int(y0))) ++k.primary;
   const int sigma = sortIds(id);  // cells are stored positively oriented
   // int64 is exact while the cell's screen box stays below 2^13 pixels.
   constexpr int64_t lim = int64_t(1) << (13 + view::kFixedShift);
   if (maxX - minX <= lim && maxY - minY <= lim)
-    rasterizeTet<int64_t>(f, id, sigma, constant, int(x0), int(x1), int(y0), int(y1), sink, k);
+    rasterizeTet<int64_t>(f, id, sigma, constant, int(x0), int(x1), int(y0), int(y1), rows, sink, k);
   else
-    rasterizeTet<Int128>(f, id, sigma, constant, int(x0), int(x1), int(y0), int(y1), sink, k);
+    rasterizeTet<Int128>(f, id, sigma, constant, int(x0), int(x1), int(y0), int(y1), rows, sink, k);
 }
 
 }  // namespace tetvr::render

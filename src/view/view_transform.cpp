@@ -50,7 +50,11 @@ void ViewTransform::project(const std::vector<Node>& nodes, std::vector<Projecte
                             std::vector<uint8_t>& behind) const {
   out.resize(nodes.size());
   behind.resize(nodes.size());
-  for (size_t i = 0; i < nodes.size(); ++i) {
+  project(nodes.data(), 0, nodes.size(), out.data(), behind.data());
+}
+
+void ViewTransform::project(const Node* nodes, size_t begin, size_t end, ProjectedNode* out, uint8_t* behind) const {
+  for (size_t i = begin; i < end; ++i) {
     const Node& n = nodes[i];
     EyePoint e = toEye(n.x, n.y, n.z);
     if (e.d < m_near) {

@@ -96,6 +96,8 @@ class ViewTransform {
 #endif
 
   void project(const std::vector<Node>& nodes, std::vector<ProjectedNode>& out, std::vector<uint8_t>& behind) const;
+  // Nodes [begin, end) only, into out[begin, end) and behind[begin, end).
+  void project(const Node* nodes, size_t begin, size_t end, ProjectedNode* out, uint8_t* behind) const;
   // Conservative test: can anything inside `b` be visible?
   bool mayBeVisible(const Bounds& b) const;
 

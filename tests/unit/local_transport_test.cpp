@@ -107,4 +107,4 @@ TEST_P(LocalTransport, AFailingRankEndsTheOthers) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Ranks, LocalTransport, ::testing::Values(1, 2, 3, 5),
-                         [](const auto& info) { return "np" + std::to_string(info.param); });
+                         [](const auto& p) { return "np" + std::to_string(p.param); });

@@ -1,11 +1,13 @@
 // The ordered merge of own and arrived segments: every segment reaches the
-// store exactly once, whatever the queues hold or overflow, and with both
-// sides keeping up they reach it in visiting order (one run per ray).
+// store exactly once and in the frame's visiting order, whatever the bursts
+// in which the streams arrive, so the store ends bit for bit as one process
+// (every segment inserted in visiting order) leaves it.
 #include "render/ordered_merge.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstring>
 #include <random>
 #include <vector>
 
@@ -14,90 +16,114 @@ using tetvr::render::OrderedMerge;
 using tetvr::render::SegmentStore;
 
 namespace {
-// A ray through `n` cells: segment k spans [1 + k/8, 1 + (k+1)/8] (exact in
-// float), comes from cell k (visiting order k) and has its own colour.
-std::vector<RaySegment> chain(uint32_t pixel, int n, std::mt19937& rng) {
-  std::uniform_real_distribution<float> u(0.01f, 0.2f);
-  std::vector<RaySegment> s;
-  for (int k = 0; k < n; ++k) {
-    float a = u(rng);
-    s.push_back({pixel, 1 + k / 8.0f, 1 + (k + 1) / 8.0f, 0.5f * a, 0.3f * a, 0.1f * a, a, uint32_t(k)});
-  }
+// Rays through `cells` cells: cell k spans depths [1 + k/8, 1 + (k+1)/8]
+// (exact in float) on every pixel it covers (about half of them), with its
+// own colour; cell k lies on rank k mod ranks (round robin).
+struct Scene {
+  int pixels, cells, ranks;
+  std::vector<std::vector<RaySegment>> byRank;  // each rank's segments, in visiting order
+  std::vector<RaySegment> serial;               // all of them in visiting order
+};
+Scene makeScene(int pixels, int cells, int ranks, unsigned seed) {
+  Scene s{pixels, cells, ranks, std::vector<std::vector<RaySegment>>(size_t(ranks)), {}};
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.01f, 0.4f);
+  for (int k = 0; k < cells; ++k)
+    for (int p = 0; p < pixels; ++p) {
+      if (rng() % 2) continue;
+      const float a = u(rng);
+      RaySegment g{uint32_t(p), 1 + k / 8.0f, 1 + (k + 1) / 8.0f, 0.5f * a, 0.3f * a, 0.1f * a, a, uint32_t(3 * k)};
+      s.serial.push_back(g);
+      s.byRank[size_t(k % ranks)].push_back(g);
+    }
   return s;
 }
-void composite(const std::vector<RaySegment>& s, double out[4]) {  // in order, in double
-  double R[4] = {0, 0, 0, 0};
-  for (auto& g : s) {
-    double t = 1 - R[3];
-    const float c[4] = {g.r, g.g, g.b, g.a};
-    for (int k = 0; k < 4; ++k) R[k] += t * c[k];
+void expectSameStore(SegmentStore& got, SegmentStore& want, int pixels, const char* what) {
+  for (int p = 0; p < pixels; ++p) {
+    float a[4], b[4];
+    got.composite(uint32_t(p), a);
+    want.composite(uint32_t(p), b);
+    EXPECT_EQ(std::memcmp(a, b, sizeof a), 0) << what << ": pixel " << p << " differs from the serial merge";
   }
-  std::copy(R, R + 4, out);
 }
 }  // namespace
 
-TEST(OrderedMerge, EverySegmentGoesInOnceThroughOverflowingQueues) {
-  std::mt19937 rng(7);
-  const int pixels = 40, cells = 50;
-  std::vector<std::vector<RaySegment>> rays;
-  std::vector<RaySegment> own, other;  // this rank: even cells; another rank: odd ones
-  for (int p = 0; p < pixels; ++p) {
-    rays.push_back(chain(uint32_t(p), cells, rng));
-    for (auto& s : rays.back()) (s.order % 2 ? other : own).push_back(s);
-  }
-  // Both streams in visiting order (as ranks produce them), pixels interleaved.
-  auto byOrder = [](const RaySegment& a, const RaySegment& b) { return a.order < b.order; };
-  std::stable_sort(own.begin(), own.end(), byOrder);
-  std::stable_sort(other.begin(), other.end(), byOrder);
-  for (size_t keep : {size_t(0), size_t(5), size_t(30), size_t(1000)}) {
-    SegmentStore store(pixels, 2.0f);
-    OrderedMerge merge(store, 64);  // far fewer than the 2000 segments: the rings overflow
-    size_t i = 0, j = 0;
-    std::uniform_int_distribution<int> burst(0, 90);
-    while (i < own.size() || j < other.size()) {
-      for (int b = burst(rng); b > 0 && i < own.size(); --b) merge.own(own[i++]);
-      for (int b = burst(rng); b > 0 && j < other.size(); --b) merge.arrived(other[j].pixel, other[j]), ++j;
-      merge.release(i < own.size() ? own[i].order : UINT32_MAX, keep);
+// Rank `self` of `ranks`: its own segments come as it scans, the others' in
+// random bursts, each burst with its frontier (as the exchange's trailer).
+void mergeInBursts(int ranks, int self, unsigned seed, double opaque) {
+  const Scene sc = makeScene(24, 120, ranks, seed);
+  SegmentStore serial(size_t(sc.pixels), float(opaque));
+  for (const auto& g : sc.serial) serial.insert(g.pixel, g);
+
+  SegmentStore store(size_t(sc.pixels), float(opaque));
+  OrderedMerge merge(store, ranks, self, 16);  // small rings: they must grow, never merge out of order
+  std::mt19937 rng(seed + 1);
+  std::vector<size_t> next(size_t(ranks), 0);
+  std::vector<uint32_t> frontier(size_t(ranks), 0);
+  auto left = [&](int r) { return sc.byRank[size_t(r)].size() - next[size_t(r)]; };
+  bool more = true;
+  while (more) {
+    more = false;
+    for (int r = 0; r < ranks; ++r) {
+      const auto& mine = sc.byRank[size_t(r)];
+      size_t n = std::min<size_t>(left(r), rng() % 40);
+      for (size_t i = 0; i < n; ++i, ++next[size_t(r)]) {
+        const RaySegment& g = mine[next[size_t(r)]];
+        if (r == self) merge.own(g);
+        else merge.arrived(r, g.pixel, g);
+      }
+      if (left(r) > 0) {
+        more = true;
+        // The frontier: the next segment's order, or sometimes only the last
+        // one's (a sender knows no more), never less than before.
+        const uint32_t f = rng() % 3 || next[size_t(r)] == 0 ? mine[next[size_t(r)]].order : mine[next[size_t(r)] - 1].order;
+        frontier[size_t(r)] = std::max(frontier[size_t(r)], f);
+        merge.advance(r, frontier[size_t(r)]);
+      } else {
+        merge.advance(r, UINT32_MAX);
+      }
+      merge.release();
     }
-    merge.releaseAll();
-    EXPECT_EQ(merge.waiting(), 0u);
-    EXPECT_EQ(store.counters().received, size_t(pixels * cells)) << "keep " << keep;
-    for (int p = 0; p < pixels; ++p) {
-      EXPECT_EQ(store.runCount(uint32_t(p)), 1u) << "pixel " << p << " keep " << keep;
-      double want[4];
-      composite(rays[size_t(p)], want);
-      float got[4];
-      store.composite(uint32_t(p), got);
-      for (int k = 0; k < 4; ++k) EXPECT_NEAR(got[k], want[k], 2e-6) << "pixel " << p << " keep " << keep;
-    }
   }
+  merge.releaseAll();
+  EXPECT_EQ(merge.waiting(), 0u);
+  EXPECT_EQ(store.counters().received, sc.serial.size());
+  EXPECT_EQ(store.counters().merges, serial.counters().merges);
+  EXPECT_EQ(store.counters().peakRuns, serial.counters().peakRuns) << "merged in order, a ray holds what one process holds";
+  expectSameStore(store, serial, sc.pixels, "bursts");
 }
 
-TEST(OrderedMerge, OwnSegmentsWaitForTheArrivedOnesBetweenThem) {
-  // One ray, cells alternating between this rank (even) and another (odd);
-  // the other rank's segments arrive in bursts, late. Merged in visiting
-  // order, the ray never holds more than one run.
-  std::mt19937 rng(3);
-  auto ray = chain(0, 200, rng);
+TEST(OrderedMerge, TwoRanksInBurstsMergeAsOneProcess) { mergeInBursts(2, 0, 5, 2.0); }
+TEST(OrderedMerge, FiveRanksInBurstsMergeAsOneProcess) { mergeInBursts(5, 3, 9, 2.0); }
+TEST(OrderedMerge, EarlyTerminationCutsAsOneProcess) { mergeInBursts(3, 1, 11, 0.9); }
+
+TEST(OrderedMerge, NothingMergesPastAStreamsFrontier) {
+  // Rank 1's frontier says it may still send order 5: own segments after it wait.
   SegmentStore store(1, 2.0f);
-  OrderedMerge merge(store, 1024);
-  uint32_t k = 0;  // cells scan-converted so far
-  std::vector<RaySegment> late;
-  while (k < ray.size()) {
-    for (const uint32_t end = std::min<uint32_t>(k + 7, uint32_t(ray.size())); k < end; ++k) {
-      if (k % 2 == 0) merge.own(ray[k]);
-      else late.push_back(ray[k]);
-    }
-    if (late.size() > 9) {  // a burst of the other rank's segments arrives
-      for (auto& s : late) merge.arrived(0, s);
-      late.clear();
-    }
-    merge.release(k, 1024);
-    EXPECT_LE(store.runCount(0), 1u) << "after cell " << k;
-  }
-  for (auto& s : late) merge.arrived(0, s);
-  merge.releaseAll();
-  EXPECT_EQ(store.counters().peakRuns, 1u);
-  EXPECT_EQ(store.counters().received, ray.size());
-  EXPECT_EQ(store.runCount(0), 1u);
+  OrderedMerge merge(store, 2, 0, 64);
+  merge.own({0, 1, 2, 0.1f, 0.1f, 0.1f, 0.1f, 2});
+  merge.own({0, 3, 4, 0.1f, 0.1f, 0.1f, 0.1f, 8});
+  merge.advance(0, 9);
+  merge.advance(1, 5);
+  merge.release();
+  EXPECT_EQ(store.counters().received, 1u);  // order 2 only
+  EXPECT_EQ(merge.waiting(), 1u);
+  merge.arrived(1, 0, {0, 2, 3, 0.1f, 0.1f, 0.1f, 0.1f, 6});
+  merge.advance(1, 7);
+  merge.release();
+  EXPECT_EQ(store.counters().received, 2u);  // rank 1 may still send order 7
+  merge.advance(1, 9);
+  merge.release();
+  EXPECT_EQ(store.counters().received, 3u);
+  EXPECT_EQ(store.runCount(0), 1u);  // 2, 6, 8 continue one run
+}
+
+TEST(OrderedMerge, AStreamOutOfOrderIsALogicError) {
+  SegmentStore store(1, 2.0f);
+  OrderedMerge merge(store, 2, 0, 64);
+  merge.arrived(1, 0, {0, 1, 2, 0, 0, 0, 0.1f, 10});
+  EXPECT_THROW(merge.arrived(1, 0, {0, 2, 3, 0, 0, 0, 0.1f, 9}), std::logic_error);
+  merge.advance(1, 20);
+  EXPECT_THROW(merge.advance(1, 15), std::logic_error);  // a frontier never goes back
+  EXPECT_THROW(merge.arrived(1, 0, {0, 4, 5, 0, 0, 0, 0.1f, 19}), std::logic_error);
 }

@@ -31,11 +31,23 @@ TEST_P(SegmentExchangeTest, DeliversEverySegmentOnce) {
     comm::ExchangeOptions o;
     o.depth = c.depth;
     o.buffers = c.buffers;
-    comm::SegmentExchange ex(t, o, [&](const RaySegment* s, size_t n) {
-      for (size_t i = 0; i < n; ++i) ++mine[s[i].order];
+    // Each source's frontier: a bound below everything it still sends here.
+    std::vector<uint32_t> frontier(size_t(c.ranks), 0);
+    comm::SegmentExchange ex(t, o, [&](int source, const RaySegment* s, size_t n, uint32_t f) {
+      ASSERT_TRUE(source >= 0 && source < c.ranks && source != me) << "source " << source;
+      for (size_t i = 0; i < n; ++i) {
+        ASSERT_GE(s[i].order, frontier[size_t(source)]) << "a segment below its source's frontier";
+        ++mine[s[i].order];
+      }
+      ASSERT_GE(f, frontier[size_t(source)]) << "a frontier went back";
+      if (n) {
+        ASSERT_GE(f, s[n - 1].order);
+      }
+      frontier[size_t(source)] = f;
     });
     for (int frame = 0; frame < 2; ++frame) {  // the exchange is reused from frame to frame
       std::fill(mine.begin(), mine.end(), 0);
+      std::fill(frontier.begin(), frontier.end(), 0);
       ex.beginFrame(nullptr);
       std::mt19937 rng(unsigned(me * 31 + frame));
       for (int i = 0; i < c.perRank; ++i) {
@@ -47,7 +59,7 @@ TEST_P(SegmentExchangeTest, DeliversEverySegmentOnce) {
         s.order = uint32_t(me * c.perRank + i);
         ex.push(dest, s);
         if (i % 97 == 0) ex.poll();
-        if (i == c.perRank / 2) ex.checkpoint();
+        if (i == c.perRank / 2) ex.checkpoint(uint32_t(me * c.perRank + i + 1));
       }
       ex.finish();
       EXPECT_EQ(ex.counters().segmentsSent, uint64_t(c.perRank));

@@ -37,7 +37,7 @@ Result renderRuns(const TetMesh& m, const Camera& cam, int W, int H) {
   auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
     store.insert(y * uint32_t(W) + x, zin, zout, c[0], c[1], c[2], c[3]);
   };
-  for (auto& c : m.cells) render::scanConvertCell(fc, c, nullptr, sink, k, scratch);
+  for (auto& c : m.cells) render::scanConvertCell(fc, c, nullptr, {}, sink, k, scratch);
   Result r;
   for (uint32_t p = 0; p < uint32_t(W * H); ++p) {
     size_t n = store.runCount(p);

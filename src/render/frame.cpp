@@ -1,0 +1,289 @@
+#include "render/frame.hpp"
+
+#include <chrono>
+#include <stdexcept>
+
+namespace tetvr::render {
+
+using stats::Component;
+
+Frame::Frame(RendererState& r, const Camera& camera, const TransferFunction& tf)
+    : m_r(r),
+      m_W(r.options.width),
+      m_H(r.options.height),
+      m_P(r.t->size()),
+      m_me(r.t->rank()),
+      m_view(camera, m_W, m_H, r.bounds),
+      m_pre(tf),
+      m_part(m_W, m_H, m_P, m_me, r.options.interleave) {}
+
+Image Frame::run(FrameStats& st) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  const int T = int(m_r.lanes.size());
+  m_work.assign(size_t(T), Work{});
+  stats::Timeline head;
+  head.start(Component::Init);
+  m_r.proj.resize(m_r.mesh.nodes.size());
+  m_r.behind.resize(m_r.mesh.nodes.size());
+  m_r.pool->run([this](int t) { project(t); });
+  head.to(Component::Misc);
+  m_order = m_r.tree.viewOrder(m_view.eye(), m_view.forward(), m_view.parallel());
+  m_r.local.resize(m_part.ownedCount() * 4);
+  const auto headTimes = head.finish();
+
+  const auto lanesStart = Clock::now();
+  m_r.pool->run([this](int t) {
+    Lane& lane = m_r.lanes[size_t(t)];
+    Work& w = m_work[size_t(t)];
+    w.tl.start(Component::Init);
+    prepareLane(lane);
+    scan(lane, w);
+    finish(lane, w);
+    composite(lane, w);
+    w.times = w.tl.finish();
+  });
+  m_lanesWall = std::chrono::duration<double>(Clock::now() - lanesStart).count();
+
+  stats::Timeline tail;
+  tail.start(Component::SyncWait);  // gathering the image and the end-of-frame checks
+  collect(st);
+  Image img = gather(st);
+  const auto tailTimes = tail.finish();
+
+  // The rank's components: the threads' mean, what the calling thread did
+  // before and after them, and (sync_wait) the time the threads waited for
+  // the last of them to finish.
+  std::array<double, stats::kComponents> sum{};
+  double meanSpan = 0;
+  for (const Work& w : m_work) {
+    for (int c = 0; c < stats::kComponents; ++c) sum[size_t(c)] += w.times[size_t(c)] / T;
+    meanSpan += w.tl.wallSeconds() / T;
+  }
+  for (int c = 0; c < stats::kComponents; ++c) sum[size_t(c)] += headTimes[size_t(c)] + tailTimes[size_t(c)];
+  sum[size_t(Component::SyncWait)] += std::max(0.0, m_lanesWall - meanSpan);
+  stats::toFrameTimes(sum, st.times);
+  st.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  st.peakMemoryBytes = peakResidentBytes();
+  return img;
+}
+
+void Frame::project(int thread) {
+  const size_t n = m_r.mesh.nodes.size(), T = m_r.lanes.size();
+  const size_t begin = n * size_t(thread) / T, end = n * size_t(thread + 1) / T;
+  m_view.project(m_r.mesh.nodes.data(), begin, end, m_r.proj.data(), m_r.behind.data());
+}
+
+void Frame::prepareLane(Lane& lane) {
+  if (lane.store) return;
+  const int T = int(m_r.lanes.size());
+  const size_t t = size_t(&lane - m_r.lanes.data());
+  if (T > 1) lane.rows = RowBands{m_r.options.bandRowsFor(T), T, int(t)};
+  lane.part = std::make_unique<ImagePartition>(m_W, m_H, m_P, m_me, m_r.options.interleave, lane.rows);
+  lane.store = std::make_unique<SegmentStore>(lane.part->ownedCount(), float(m_r.options.earlyTermination));
+  if (lane.exchange)
+    lane.merge = std::make_unique<OrderedMerge>(*lane.store, m_P, m_me,
+                                                std::clamp<size_t>(16 * size_t(lane.exchange->depth()), 8192, 65536));
+}
+
+void Frame::scan(Lane& lane, Work& w) {
+  stats::Timeline& tl = w.tl;
+  SegmentStore& store = *lane.store;
+  store.reset();
+  OrderedMerge* merge = lane.merge.get();
+  if (merge) merge->reset();
+  comm::SegmentExchange* ex = lane.exchange.get();
+  if (ex) ex->beginFrame(&tl);
+  const ImagePartition& part = *lane.part;
+  const partition::KdTree& tree = m_r.tree;
+  const std::vector<Cell>& cells = m_r.mesh.cells;
+  const float* cellValue = m_r.mesh.cellScalars.empty() ? nullptr : m_r.mesh.cellScalars.data();
+  const FrameContext fc{&m_view, m_r.mesh.nodes.data(), m_r.proj.data(), m_r.behind.data(), &m_pre};
+  ScanCounters& sc = w.counters;
+  tl.to(Component::Misc);
+
+  if (!ex) {
+    // One rank: the serial order is the order of the scan; every segment is
+    // merged as it is made (no queue: 4-7% faster per frame than merging
+    // each block's segments after the block).
+    auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
+      store.insert(part.local(x, y), zin, zout, c[0], c[1], c[2], c[3]);
+    };
+    for (int r : m_order) {
+      const auto& reg = tree.regions[size_t(r)];
+      if (!m_view.mayBeVisible(reg.cellBounds)) {
+        ++w.culledRegions;
+        continue;
+      }
+      tl.to(Component::Scvt);
+      for (uint32_t c = reg.begin; c < reg.end; ++c)
+        scanConvertCell(fc, cells[c], cellValue ? cellValue + c : nullptr, lane.rows, sink, sc, lane.scratch);
+      tl.to(Component::Misc);
+    }
+    return;
+  }
+
+  // Several ranks. A segment for another rank's pixel goes straight into that
+  // rank's send buffer (the owner is a per-row look-up); this rank's own wait
+  // in the ordered merge for the other ranks' segments of earlier cells.
+  // Poll every --poll-interval cells, or sooner once the block made half a
+  // send buffer of own segments: large cells (high resolutions) make many
+  // segments each, and the exchange must progress at the rate buffers fill,
+  // not cells pass.
+  const size_t batchLimit = size_t(std::max(64, ex->depth() / 2));
+  uint32_t cellOrder = 0;  // the current cell's place in the global visiting order
+  auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
+    const int dest = part.owner(x, y);
+    if (dest != m_me)
+      ex->push(dest, {packPixel(x, y), zin, zout, c[0], c[1], c[2], c[3], cellOrder});
+    else
+      merge->own({part.local(x, y), zin, zout, c[0], c[1], c[2], c[3], cellOrder});
+  };
+  // (Only switching components when there is work for them keeps the timer
+  // cost low for the many cells that cover no pixel.)
+  auto flushBatch = [&] {
+    ex->poll();
+    w.peakHeld = std::max<uint64_t>(w.peakHeld, store.counters().runs + merge->waiting());
+    merge->advance(m_me, cellOrder);  // every own segment up to this cell is queued
+    if (merge->waiting()) {
+      tl.to(Component::Merge);
+      merge->release();
+    }
+    merge->resetAdded();
+  };
+  const uint32_t block = uint32_t(m_r.options.pollInterval);
+  uint64_t regionBase = 0;  // the place widths of the regions visited before
+  for (int r : m_order) {
+    const auto& reg = tree.regions[size_t(r)];
+    const uint64_t base = regionBase;
+    regionBase += reg.placeWidth;
+    if (!m_view.mayBeVisible(reg.cellBounds)) {
+      ++w.culledRegions;
+      continue;
+    }
+    // Checkpoints at S evenly spaced points of the region's cells, S from
+    // the region's global size, so every rank (and each of its threads, in
+    // its own exchange) calls the same number.
+    const int S = m_r.options.syncInterval > 0
+                      ? int(std::max<double>(1, std::round(reg.globalCells / (double(m_P) * m_r.options.syncInterval))))
+                      : 0;
+    const uint64_t count = reg.end - reg.begin, parts = uint64_t(std::max(S, 1));
+    for (uint64_t j = 1; j <= parts; ++j) {
+      uint32_t c = reg.begin + uint32_t(count * (j - 1) / parts);
+      const uint32_t stop = reg.begin + uint32_t(count * j / parts);
+      while (c < stop) {
+        tl.to(Component::Scvt);
+        const uint32_t e = std::min(stop, c + block);
+        while (c < e) {
+          cellOrder = uint32_t(base + tree.cellPlace[c]);
+          scanConvertCell(fc, cells[c], cellValue ? cellValue + c : nullptr, lane.rows, sink, sc, lane.scratch);
+          ++c;
+          if (merge->added() >= batchLimit) break;
+        }
+        flushBatch();
+      }
+      // Everything this rank sends after the checkpoint comes from later cells.
+      if (S) ex->checkpoint(uint32_t(stop < reg.end ? base + tree.cellPlace[stop] : base + reg.placeWidth));
+    }
+    tl.to(Component::Misc);
+  }
+}
+
+void Frame::finish(Lane& lane, Work& w) {
+  comm::SegmentExchange* ex = lane.exchange.get();
+  if (!ex) return;
+  w.tl.to(Component::Copy);
+  lane.merge->advance(m_me, UINT32_MAX);  // no own segments come any more
+  ex->finish();  // flush, then merge until the exchange is complete
+  w.tl.to(Component::Merge);
+  lane.merge->releaseAll();
+}
+
+void Frame::composite(Lane& lane, Work& w) {
+  w.tl.to(Component::Merge);  // the final front-to-back composite
+  float* local = m_r.local.data();
+  for (int y = lane.rows.next(0); y < m_H; y = lane.rows.next(y + 1)) {
+    const uint32_t n = lane.part->rowCount(y), from = lane.part->rowBegin(y), to = m_part.rowBegin(y);
+    for (uint32_t i = 0; i < n; ++i) lane.store->composite(from + i, local + size_t(to + i) * 4);
+  }
+}
+
+void Frame::collect(FrameStats& st) {
+  const Work& first = m_work[0];
+  st.cells = first.counters.cells;
+  st.culledCells = first.counters.culled;
+  st.clippedCells = first.counters.clipped;
+  st.culledRegions = first.culledRegions;
+  uint64_t primary = 0;
+  double busyMax = 0, busySum = 0;
+  st.threads.clear();
+  for (size_t t = 0; t < m_work.size(); ++t) {
+    const Work& w = m_work[t];
+    const Lane& lane = m_r.lanes[t];
+    const auto& k = w.counters;
+    st.segments += k.segments;
+    st.setups += k.setups;
+    primary += k.primary;
+    const auto& mc = lane.store->counters();
+    st.merges += mc.merges;
+    st.dropped += mc.dropped;
+    st.received += mc.received;
+    st.composited += lane.store->composited();
+    st.peakRuns += std::max<uint64_t>(mc.peakRuns, w.peakHeld);
+    if (lane.exchange) {
+      const auto& x = lane.exchange->counters();
+      st.segmentsSent += x.segmentsSent;
+      st.segmentsReceived += x.segmentsReceived;
+      st.messagesSent += x.messagesSent;
+      st.bytesSent += x.bytesSent;
+      st.blockedSends += x.blockedSends;
+    }
+    ThreadStats ts;
+    ts.scan = w.times[size_t(Component::Scvt)];
+    ts.merge = w.times[size_t(Component::Merge)];
+    ts.busy = w.tl.wallSeconds() - w.times[size_t(Component::SendWait)] - w.times[size_t(Component::RecvWait)] -
+              w.times[size_t(Component::SyncWait)];
+    ts.setups = k.setups;
+    ts.segments = k.segments;
+    busyMax = std::max(busyMax, ts.busy);
+    busySum += ts.busy;
+    st.threads.push_back(ts);
+  }
+  st.duplicatedSetups = st.setups - primary;
+  st.threadImbalance = busySum > 0 ? busyMax / (busySum / double(m_work.size())) : 1.0;
+}
+
+Image Frame::gather(FrameStats& st) {
+  Image img;
+  if (!m_r.parallel) {
+    img = Image(m_W, m_H);
+    img.rgba = std::move(m_r.local);
+    st.totalSegments = st.segments, st.maxPeakRuns = st.peakRuns;
+    return img;
+  }
+  std::vector<float> all = m_r.t->gatherFloats(m_r.local, 0);
+  if (m_me == 0) {
+    img = Image(m_W, m_H);
+    size_t off = 0;
+    for (int r = 0; r < m_P; ++r) {
+      auto px = ImagePartition::pixelsOf(m_W, m_H, m_P, r, m_r.options.interleave);
+      for (size_t i = 0; i < px.size(); ++i)
+        for (int c = 0; c < 4; ++c) img.rgba[size_t(px[i]) * 4 + size_t(c)] = all[off + i * 4 + size_t(c)];
+      off += px.size() * 4;
+    }
+  }
+  // Nothing is lost: every segment sent was received, every one generated merged.
+  uint64_t sums[4] = {st.segments, st.segmentsSent, st.segmentsReceived, st.received};
+  m_r.t->allreduce(std::span<uint64_t>(sums), ReduceOp::Sum);
+  uint64_t peak = st.peakRuns;
+  m_r.t->allreduce(std::span<uint64_t>(&peak, 1), ReduceOp::Max);
+  st.totalSegments = sums[0], st.totalSent = sums[1], st.totalReceived = sums[2];
+  st.maxPeakRuns = peak;
+  if (sums[1] != sums[2] || sums[0] != sums[3])
+    throw std::runtime_error("segment exchange lost segments: " + std::to_string(sums[1]) + " sent, " +
+                             std::to_string(sums[2]) + " received; " + std::to_string(sums[0]) + " generated, " +
+                             std::to_string(sums[3]) + " merged");
+  return img;
+}
+
+}  // namespace tetvr::render

@@ -1,0 +1,58 @@
+// One frame, in stages:
+//   project    every thread projects its share of the rank's nodes;
+//   (bin)      none: each thread walks the regions in view order and skips,
+//              after the screen-box test, the cells that touch none of its
+//              rows (measured cheaper than a binning pass: docs/parallel.md);
+//   scan       each thread scan-converts the visible regions' cells for its
+//              rows, merges its own pixels' segments and routes the others'
+//              into its exchange, polling and meeting the checkpoints;
+//   finish     each thread completes its exchange (termination);
+//   composite  each thread composites its pixels into the rank's image part;
+//   gather     rank 0 assembles the image; the counts are checked over ranks.
+// The threads of a rank share its cells, nodes, k-d tree and projected nodes;
+// each has its own rows, segment store, merge queues and exchange channel, so
+// no segment crosses threads and no lock sits in the hot loop.
+#pragma once
+#include <vector>
+
+#include "render/renderer_state.hpp"
+#include "render/scan_converter.hpp"
+#include "stats/timeline.hpp"
+#include "transfer/preintegrator.hpp"
+
+namespace tetvr::render {
+
+class Frame {
+ public:
+  Frame(RendererState& r, const Camera& camera, const TransferFunction& tf);
+  // Runs every stage; the image on rank 0 (empty elsewhere).
+  Image run(FrameStats& stats);
+
+ private:
+  // What one thread records.
+  struct Work {
+    stats::Timeline tl;
+    std::array<double, stats::kComponents> times{};
+    ScanCounters counters;
+    uint64_t culledRegions = 0, peakHeld = 0;
+  };
+  void project(int thread);
+  void prepareLane(Lane& lane);
+  void scan(Lane& lane, Work& w);
+  void finish(Lane& lane, Work& w);
+  void composite(Lane& lane, Work& w);
+  Image gather(FrameStats& st);
+  void collect(FrameStats& st);
+
+  RendererState& m_r;
+  const int m_W, m_H, m_P, m_me;
+  view::ViewTransform m_view;
+  transfer::PreIntegrator m_pre;
+  ImagePartition m_part;  // this rank's pixels (all rows)
+  std::vector<int> m_order;
+  std::vector<Work> m_work;
+  stats::Timeline m_tl;  // the calling thread: start, the wait for the threads, the gather
+  double m_lanesWall = 0;
+};
+
+}  // namespace tetvr::render
