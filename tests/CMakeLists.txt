@@ -42,6 +42,16 @@ foreach(np 4 8)
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_mpi_check> --stress)
   set_tests_properties(mpi.stress.np${np} PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2)
 endforeach()
+# Threads per rank under MPI (MPI_THREAD_MULTIPLE), the model predicting each thread.
+foreach(cfg "1;3" "2;2" "3;2")
+  list(GET cfg 0 np)
+  list(GET cfg 1 threads)
+  add_test(NAME mpi.images.np${np}.threads${threads}
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_mpi_check>
+                   --threads ${threads})
+  set_tests_properties(mpi.images.np${np}.threads${threads} PROPERTIES LABELS mpi TIMEOUT 300
+                       ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2)
+endforeach()
 # Bad settings: a clear error on rank 0 and a clean exit of every rank.
 foreach(bad "--buffer-depth;0;buffer-depth" "--regions;0;regions" "--interleave;diagonal;interleave" "--poll-interval;0;poll-interval" "--sync-interval;-1;sync-interval")
   list(GET bad 0 opt)
@@ -75,6 +85,12 @@ add_test(NAME mpi.pvtu_series
                  ${PROJECT_SOURCE_DIR}/../shared/data ${CMAKE_CURRENT_BINARY_DIR}/output/pvtu)
 set_tests_properties(mpi.pvtu_series PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2
                      PASS_REGULAR_EXPRESSION "pvtu_check: all passed")
+# Threads under mpiexec: the same image bit for bit for any thread count.
+add_test(NAME mpi.threads
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/threads_check.sh $<TARGET_FILE:tetvr_cli> ${MPIEXEC_EXECUTABLE}
+                 ${PROJECT_SOURCE_DIR}/../shared/data ${CMAKE_CURRENT_BINARY_DIR}/output/threads)
+set_tests_properties(mpi.threads PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2
+                     PASS_REGULAR_EXPRESSION "threads_check: all passed")
 # Broken pieces: one clear error naming the file, every rank exits, no hang.
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/output)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/output/missing_piece.pvtu

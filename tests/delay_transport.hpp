@@ -41,6 +41,12 @@ class DelayTransport final : public Transport {
   bool cancelReceive(Request& r, size_t* bytes) override { return m_t.cancelReceive(r, bytes); }
   void send(const void* d, size_t n, int dest, int tag) override { m_t.send(d, n, dest, tag); }
   void recv(void* d, size_t n, int src, int tag) override { m_t.recv(d, n, src, tag); }
+  bool concurrent() const override { return m_t.concurrent(); }
+  // A delayed duplicate of the inner transport's duplicate (one per renderer thread).
+  std::unique_ptr<Transport> duplicate() override {
+    auto d = std::make_unique<DelayTransport>(m_owned.emplace_back(m_t.duplicate()).operator*(), m_maxUs, ++m_dups);
+    return d;
+  }
 
  private:
   void delay() {
@@ -51,6 +57,8 @@ class DelayTransport final : public Transport {
   Transport& m_t;
   double m_maxUs;
   std::mt19937 m_rng;
+  std::vector<std::unique_ptr<Transport>> m_owned;  // the inner duplicates
+  unsigned m_dups = 0;
 };
 
 }  // namespace tetvr::test

@@ -172,6 +172,7 @@ void addRender(CLI::App& app) {
                                                          : share.distribution;
     auto renderer = std::make_unique<Renderer>(share.part(), ropt, &world);
     const SetupStats setup = renderer->setupStats();
+    if (root && !setup.threadNote.empty()) std::cerr << "tetvr: note: " << setup.threadNote << "\n";
     if (!rd.keepGrids) share = MeshShare{};  // the renderer holds what it needs
     const Bounds b = renderer->bounds();
 
@@ -261,7 +262,7 @@ void addRender(CLI::App& app) {
       info["input_cells"] = setup.inputCells;
       info["skipped_cells"] = {{"zero_volume", setup.zeroVolume}};
       info["inverted_cells"] = setup.inverted;
-      info["settings"] = settingsJson(renderer->options(), world.size());
+      info["settings"] = settingsJson(renderer->options(), world.size(), &setup);
       info["machine"] = {{"mpi", mpiLibraryVersion()}};
       info["distribution"] = {{"bytes_received_rank0", setup.bytesReceived}, {"seconds", setup.seconds}};
       info["setup_s"] = setup.seconds;

@@ -38,8 +38,9 @@ class StatsRecorder {
 
 // One rank's frame as JSON (the stats file's "ranks" entries).
 nlohmann::json frameStatsJson(const FrameStats& s, int rank);
-// The JSON fields of the render settings.
-nlohmann::json settingsJson(const RenderOptions& o, int ranks);
+// The JSON fields of the render settings; with `setup`, the threads and band
+// rows the renderer chose (else the options' values, 0: automatic).
+nlohmann::json settingsJson(const RenderOptions& o, int ranks, const SetupStats* setup = nullptr);
 std::string cpuModel();
 
 }  // namespace tetvr

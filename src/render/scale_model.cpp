@@ -33,20 +33,57 @@ ScaleModel::ScaleModel(const TetMesh& mesh, const Camera& camera, const Transfer
     m_cell.push_back(current);
     m_pixel.push_back(packPixel(x, y));
   };
+  m_rowLo.assign(mesh.cells.size(), kCulled);
+  m_rowHi.assign(mesh.cells.size(), kCulled);
   for (size_t i = 0; i < mesh.cells.size(); ++i) {
     current = uint32_t(i);
+    const uint32_t* v = mesh.cells[i].v;
+    if (behind[v[0]] + behind[v[1]] + behind[v[2]] + behind[v[3]] == 4) {
+    } else if (behind[v[0]] || behind[v[1]] || behind[v[2]] || behind[v[3]]) {
+      m_rowLo[i] = m_rowHi[i] = kClipped;
+    } else {
+      int64_t x0, x1, y0, y1, a, b2, c, d;
+      render::screenBox(fc, v, x0, x1, y0, y1, a, b2, c, d);
+      if (x0 <= x1 && y0 <= y1) m_rowLo[i] = int32_t(y0), m_rowHi[i] = int32_t(y1);
+    }
     render::scanConvertCell(fc, mesh.cells[i], mesh.cellScalars.empty() ? nullptr : &mesh.cellScalars[i], {}, sink, k,
                             scratch);
   }
 }
 
-ModelResult ScaleModel::predict(int P, Interleave mode, int depth) const {
+ModelResult ScaleModel::predict(int P, Interleave mode, int depth, int threads, int bandRows) const {
   ModelResult r;
   r.ranks = P;
   r.interleave = mode;
   RenderOptions o;
   o.bufferDepth = depth;
+  o.height = m_H;
+  o.bandRows = bandRows;
   r.depth = o.bufferDepthFor(P);
+  const int T = std::max(1, threads);
+  r.threads = T;
+  r.bandRows = T > 1 ? o.bandRowsFor(T) : 0;
+  const int h = T > 1 ? r.bandRows : m_H + 1;
+  auto laneOf = [&](int y) { return (y / h) % T; };
+  r.perThread.assign(size_t(P) * size_t(T), ModelThread{});
+  // Set-ups: each thread whose bands the cell's rows touch (every thread for a clipped cell).
+  uint64_t distinct = 0;
+  for (size_t c = 0; c < m_cells; ++c) {
+    if (m_rowLo[c] == kCulled) continue;
+    ModelThread* lanes = &r.perThread[(c % size_t(P)) * size_t(T)];
+    ++distinct;
+    if (m_rowLo[c] == kClipped || m_rowHi[c] - m_rowLo[c] + 1 >= h * T) {
+      for (int t = 0; t < T; ++t) ++lanes[t].setups;
+      continue;
+    }
+    int last = -1;
+    for (int y = m_rowLo[c]; y <= m_rowHi[c]; y = (y / h + 1) * h) {
+      const int t = laneOf(y);
+      if (t != last) ++lanes[t].setups, last = t;
+    }
+  }
+  for (auto& q : r.perThread) r.setups += q.setups;
+  r.duplicatedSetups = r.setups - distinct;
   r.perRank.assign(size_t(P), ModelRank{});
   for (size_t c = 0; c < m_cells; ++c) ++r.perRank[c % size_t(P)].cells;
   ImagePartition part(m_W, m_H, P, 0, mode);  // owner() does not depend on the rank
@@ -55,17 +92,22 @@ ModelResult ScaleModel::predict(int P, Interleave mode, int depth) const {
   for (size_t s = 0; s < m_pixel.size(); ++s) {
     const uint32_t src = m_cell[s] % uint32_t(P);
     const uint32_t dst = uint32_t(part.owner(pixelX(m_pixel[s]), pixelY(m_pixel[s])));
+    const uint32_t lane = uint32_t(laneOf(int(pixelY(m_pixel[s]))));
     ++r.perRank[src].segments;
     ++r.perRank[dst].mergedIn;
+    ++r.perThread[size_t(src) * size_t(T) + lane].segments;
     if (src != dst) {
       ++r.perRank[src].sent;
-      ++pairs[uint64_t(src) * uint64_t(P) + dst];
+      ++pairs[(uint64_t(src) * uint64_t(T) + lane) * uint64_t(P) + dst];  // each thread has its own stream
     }
   }
   for (auto& [key, n] : pairs) {
-    ModelRank& q = r.perRank[size_t(key / uint64_t(P))];
+    ModelRank& q = r.perRank[size_t(key / uint64_t(P) / uint64_t(T))];
     q.messages += (n + uint64_t(r.depth) - 1) / uint64_t(r.depth);
   }
+  double segMax = 0, segSum = 0;
+  for (auto& q : r.perThread) segMax = std::max(segMax, double(q.segments)), segSum += double(q.segments);
+  r.threadImbalance = segSum > 0 ? segMax / (segSum / double(r.perThread.size())) : 1;
   double sumSeg = 0, maxSeg = 0, sumIn = 0, maxIn = 0, sumMsg = 0;
   for (auto& q : r.perRank) {
     q.bytesSent = q.sent * sizeof(RaySegment);

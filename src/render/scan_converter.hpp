@@ -346,6 +346,22 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, const 
   }
 }
 
+// The pixel box [x0, x1] x [y0, y1] (clamped to the image; empty if x0 > x1
+// or y0 > y1) holding every pixel centre a cell in front of the near plane
+// may cover, and its fixed-point screen extent.
+inline void screenBox(const FrameContext& f, const uint32_t v[4], int64_t& x0, int64_t& x1, int64_t& y0, int64_t& y1,
+                      int64_t& minX, int64_t& maxX, int64_t& minY, int64_t& maxY) {
+  minX = f.proj[v[0]].X, maxX = minX, minY = f.proj[v[0]].Y, maxY = minY;
+  for (int i = 1; i < 4; ++i) {
+    const auto& p = f.proj[v[i]];
+    minX = std::min(minX, p.X), maxX = std::max(maxX, p.X);
+    minY = std::min(minY, p.Y), maxY = std::max(maxY, p.Y);
+  }
+  const int64_t one = int64_t(1) << view::kFixedShift;
+  x0 = std::max<int64_t>(0, ceilDiv(minX, one)), x1 = std::min<int64_t>(f.view->width() - 1, floorDiv(maxX, one));
+  y0 = std::max<int64_t>(0, ceilDiv(minY, one)), y1 = std::min<int64_t>(f.view->height() - 1, floorDiv(maxY, one));
+}
+
 // Scan-converts one cell into segments passed to sink(x, y, zin, zout, rgba),
 // for the pixels of `rows` only. `constant`: the cell's value (cell data), or
 // null (point data).
@@ -379,15 +395,8 @@ void scanConvertCell(const FrameContext& f, const Cell& cell, const float* const
     }
     return;
   }
-  int64_t minX = f.proj[v[0]].X, maxX = minX, minY = f.proj[v[0]].Y, maxY = minY;
-  for (int i = 1; i < 4; ++i) {
-    const auto& p = f.proj[v[i]];
-    minX = std::min(minX, p.X), maxX = std::max(maxX, p.X);
-    minY = std::min(minY, p.Y), maxY = std::max(maxY, p.Y);
-  }
-  const int64_t one = int64_t(1) << view::kFixedShift;
-  int64_t x0 = std::max<int64_t>(0, ceilDiv(minX, one)), x1 = std::min<int64_t>(f.view->width() - 1, floorDiv(maxX, one));
-  int64_t y0 = std::max<int64_t>(0, ceilDiv(minY, one)), y1 = std::min<int64_t>(f.view->height() - 1, floorDiv(maxY, one));
+  int64_t x0, x1, y0, y1, minX, maxX, minY, maxY;
+  screenBox(f, v, x0, x1, y0, y1, minX, maxX, minY, maxY);
   if (x0 > x1 || y0 > y1) {
     ++k.culled;
     return;

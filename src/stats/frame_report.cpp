@@ -40,20 +40,34 @@ void toFrameTimes(const std::array<double, kComponents>& a, FrameTimes& t) {
   for (int i = 0; i < kComponents; ++i) t.*kTimes[i] = a[size_t(i)];
 }
 
+size_t packedFrameStatsSize(size_t threads) { return kPackedFrameStats + 3 + kPackedPerThread * threads; }
+
 void packFrameStats(const FrameStats& s, double* out) {
   auto c = asArray(s.times);
   for (int i = 0; i < 11; ++i) out[i] = c[size_t(i)];
   out[11] = s.seconds;
   for (int i = 0; i < kNumCounters; ++i) out[12 + i] = double(s.*kCounters[i].member);
+  double* t = out + kPackedFrameStats;
+  t[0] = double(s.setups), t[1] = double(s.duplicatedSetups), t[2] = s.threadImbalance;
+  t += 3;
+  for (const ThreadStats& ts : s.threads) {
+    t[0] = ts.scan, t[1] = ts.merge, t[2] = ts.busy, t[3] = double(ts.setups), t[4] = double(ts.segments);
+    t += kPackedPerThread;
+  }
 }
 
-FrameStats unpackFrameStats(const double* in) {
+FrameStats unpackFrameStats(const double* in, size_t threads) {
   FrameStats s;
   std::array<double, kComponents> c{};
   for (int i = 0; i < 11; ++i) c[size_t(i)] = in[i];
   toFrameTimes(c, s.times);
   s.seconds = in[11];
   for (int i = 0; i < kNumCounters; ++i) s.*kCounters[i].member = uint64_t(in[12 + i]);
+  const double* t = in + kPackedFrameStats;
+  s.setups = uint64_t(t[0]), s.duplicatedSetups = uint64_t(t[1]), s.threadImbalance = t[2];
+  t += 3;
+  for (size_t k = 0; k < threads; ++k, t += kPackedPerThread)
+    s.threads.push_back({t[0], t[1], t[2], uint64_t(t[3]), uint64_t(t[4])});
   return s;
 }
 
@@ -70,7 +84,16 @@ nlohmann::json frameStatsJson(const FrameStats& s, int rank) {
   }
   for (int i = 0; i < stats::kNumCounters; ++i) cnt[stats::kCounters[i].name] = s.*stats::kCounters[i].member;
   cnt["peak_unmerged_share"] = s.received ? double(s.peakRuns) / double(s.received) : 0.0;
-  return {{"rank", rank}, {"wall_s", s.seconds}, {"components_sum_s", sum}, {"components", comp}, {"counters", cnt}};
+  cnt["cells_set_up"] = s.setups;
+  cnt["cells_set_up_again"] = s.duplicatedSetups;
+  nlohmann::json threads = nlohmann::json::array();
+  for (size_t t = 0; t < s.threads.size(); ++t) {
+    const ThreadStats& ts = s.threads[t];
+    threads.push_back({{"thread", t}, {"t_scvt", ts.scan}, {"t_merge", ts.merge}, {"busy_s", ts.busy},
+                       {"cells_set_up", ts.setups}, {"segments_generated", ts.segments}});
+  }
+  return {{"rank", rank},          {"wall_s", s.seconds},         {"components_sum_s", sum}, {"components", comp},
+          {"counters", cnt},       {"threads", threads},          {"thread_imbalance", s.threadImbalance}};
 }
 
 }  // namespace tetvr

@@ -4,9 +4,14 @@
 
 namespace tetvr::stats {
 
+// The fixed part, then the threads: set-ups, duplicated set-ups, imbalance,
+// and per thread scan, merge and busy seconds, set-ups and segments (every
+// rank has the same number of threads, so every rank packs as many values).
 constexpr int kPackedFrameStats = 11 + 18;
+constexpr int kPackedPerThread = 5;
+size_t packedFrameStatsSize(size_t threads);
 void packFrameStats(const FrameStats& s, double* out);
-FrameStats unpackFrameStats(const double* in);
+FrameStats unpackFrameStats(const double* in, size_t threads);
 std::string breakdownTable(const std::vector<std::vector<FrameStats>>& frames);
 
 }  // namespace tetvr::stats

@@ -11,15 +11,16 @@
 namespace tetvr {
 
 void StatsRecorder::addFrame(Transport& t, const FrameStats& mine, const nlohmann::json& extra) {
-  double packed[stats::kPackedFrameStats] = {};
-  stats::packFrameStats(mine, packed);
+  const size_t T = mine.threads.size(), n = stats::packedFrameStatsSize(T);
+  std::vector<double> packed(n);
+  stats::packFrameStats(mine, packed.data());
   auto all = t.gather(packed, 0);
   if (t.rank() != 0) return;
   std::vector<FrameStats> ranks;
   nlohmann::json rj = nlohmann::json::array();
   double wall = 0;
   for (int r = 0; r < t.size(); ++r) {
-    ranks.push_back(stats::unpackFrameStats(&all[size_t(r) * stats::kPackedFrameStats]));
+    ranks.push_back(stats::unpackFrameStats(&all[size_t(r) * n], T));
     rj.push_back(frameStatsJson(ranks.back(), r));
     wall = std::max(wall, ranks.back().seconds);
   }
@@ -79,8 +80,10 @@ void StatsRecorder::write(const std::string& path, const nlohmann::json& info) c
 
 std::string StatsRecorder::table() const { return stats::breakdownTable(m_frames); }
 
-nlohmann::json settingsJson(const RenderOptions& o, int ranks) {
+nlohmann::json settingsJson(const RenderOptions& o, int ranks, const SetupStats* setup) {
   return {{"image", {o.width, o.height}},
+          {"threads", setup ? setup->threads : o.threads},
+          {"band_rows", setup ? setup->bandRows : o.bandRows},
           {"regions", o.regions},
           {"interleave", interleaveName(o.interleave)},
           {"distribution", o.distribution == Distribution::AsGiven ? "as_given" : "round_robin"},

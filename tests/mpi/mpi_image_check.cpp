@@ -5,11 +5,14 @@
 // integrator's within 0.01 (PSNR >= 50 dB). Also checks that the k-d tree is
 // identical on all ranks, that no segment is lost, that the components tile
 // each frame and that the scale model predicts every rank's counters.
-//   tetvr_mpi_check [--stress]   (--stress: buffer depth 1, random delays,
-//                                 an extreme hot spot, P > image rows)
+//   tetvr_mpi_check [--stress] [--threads T]
+//     --stress: buffer depth 1, random delays, an extreme hot spot, P > image rows
+//     --threads: T threads per rank (default 1); the scale model then predicts
+//                each thread's cell set-ups and segments too
 #include <mpi.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -61,12 +64,18 @@ TransferFunction tfFor(const TetMesh& m) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
+  int provided = 0;
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided);
   int code = 0;
   {
   auto world = makeMpiTransport(MPI_COMM_WORLD);
   Transport& comm = *world;
-  const bool stress = argc > 1 && std::strcmp(argv[1], "--stress") == 0;
+  bool stress = false;
+  int threads = 1;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--stress") == 0) stress = true;
+    if (std::strcmp(argv[i], "--threads") == 0 && i + 1 < argc) threads = std::atoi(argv[++i]);
+  }
   const bool root = comm.rank() == 0;
   try {
     std::vector<Scene> scenes;
@@ -102,6 +111,7 @@ int main(int argc, char** argv) {
         o.syncInterval = st.sync;
         o.earlyTermination = 1.0;
         o.distribution = Distribution::RoundRobin;
+        o.threads = threads;
         test::DelayTransport delayed(comm, st.delayUs, 1);
         Renderer dr(sc.mesh, o, &delayed);
         if (&st == &settings.front()) {
@@ -146,14 +156,24 @@ int main(int argc, char** argv) {
                 sc.name + ": components " + std::to_string(sum) + " s vs wall " + std::to_string(fs.seconds) + " s");
           check(fs.received == fs.merges + fs.dropped + fs.composited, sc.name + ": merged + dropped + composited");
           // The scale model predicts every rank's counters exactly.
-          double packed[stats::kPackedFrameStats];
-          stats::packFrameStats(fs, packed);
+          check(fs.threads.size() == size_t(threads), sc.name + ": " + std::to_string(threads) + " threads per rank");
+          const size_t packedSize = stats::packedFrameStatsSize(fs.threads.size());
+          std::vector<double> packed(packedSize);
+          stats::packFrameStats(fs, packed.data());
           auto all = comm.gather(packed, 0);
           if (root) {
             ScaleModel model(sc.mesh, cam, tf, o.width, o.height);
-            auto pred = model.predict(comm.size(), parseInterleave(st.interleave), st.depth);
+            auto pred = model.predict(comm.size(), parseInterleave(st.interleave), st.depth, threads);
             for (int r = 0; r < comm.size(); ++r) {
-              FrameStats m = stats::unpackFrameStats(&all[size_t(r) * stats::kPackedFrameStats]);
+              FrameStats m = stats::unpackFrameStats(&all[size_t(r) * packedSize], fs.threads.size());
+              for (size_t t = 0; t < m.threads.size(); ++t) {
+                const auto& p = pred.perThread[size_t(r) * m.threads.size() + t];
+                check(m.threads[t].setups == p.setups && m.threads[t].segments == p.segments,
+                      sc.name + " " + cname + ": simulate differs from rank " + std::to_string(r) + " thread " +
+                          std::to_string(t) + " (set-ups " + std::to_string(m.threads[t].setups) + "/" +
+                          std::to_string(p.setups) + ", segments " + std::to_string(m.threads[t].segments) + "/" +
+                          std::to_string(p.segments) + ")");
+              }
               const auto& q = pred.perRank[size_t(r)];
               check(m.segments == q.segments && m.received == q.mergedIn && m.segmentsSent == q.sent &&
                         m.messagesSent == q.messages,
