@@ -5,6 +5,8 @@
   merge_by_rank       merge work and segments merged in against rank (the hot-spot pattern of section 7)
   scaling             frame time, speedup and efficiency against P, from several files (Figures 8, 9)
   imbalance           the time delay due to imbalanced load against P (Figure 10)
+  threads             per thread of each rank: scan, merge and other busy time, and the
+                      threads' imbalance (max/mean busy) per frame (runs with 2+ threads)
 
 Usage: plot_stats.py --out DIR stats.json [more.json ...]
 """
@@ -121,6 +123,43 @@ def scaling(runs, out):
     save(fig, out, "imbalance")
 
 
+def threads(j, out, suffix):
+    frames = j["frames"]
+    T = len(frames[0]["ranks"][0].get("threads", []))
+    if T < 2:
+        return
+    P = len(frames[0]["ranks"])
+    labels, scan, merge, other = [], [], [], []
+    for r in range(P):
+        for t in range(T):
+            s = m = b = 0.0
+            for f in frames:
+                th = f["ranks"][r]["threads"][t]
+                s += th["t_scvt"] / len(frames)
+                m += th["t_merge"] / len(frames)
+                b += th["busy_s"] / len(frames)
+            labels.append(f"r{r}.t{t}")
+            scan.append(s), merge.append(m), other.append(max(0.0, b - s - m))
+    fig, ax = plt.subplots(1, 2, figsize=(max(8, 0.4 * P * T + 6), 4))
+    x = range(len(labels))
+    ax[0].bar(x, scan, label="t_scvt", color="tab:blue")
+    ax[0].bar(x, merge, bottom=scan, label="t_merge", color="tab:red")
+    ax[0].bar(x, other, bottom=[a + b for a, b in zip(scan, merge)], label="other busy", color="tab:gray")
+    ax[0].set_xticks(list(x), labels, rotation=90 if P * T > 16 else 0, fontsize=7)
+    ax[0].set_xlabel("rank.thread")
+    ax[0].set_ylabel("busy time per frame (s), mean over frames")
+    ax[0].set_title("Each thread's work", fontsize=9)
+    ax[0].legend(fontsize=7)
+    imb = [max(rk["thread_imbalance"] for rk in f["ranks"]) for f in frames]
+    ax[1].plot(range(len(frames)), imb, "o-", color="tab:purple")
+    ax[1].axhline(1.0, color="gray", linestyle=":")
+    ax[1].set_xlabel("frame")
+    ax[1].set_ylabel("max/mean busy, worst rank")
+    ax[1].set_title(f"{T} threads per rank, bands of {j.get('settings', {}).get('band_rows', '?')} rows", fontsize=9)
+    fig.suptitle(title_of(j), fontsize=9)
+    save(fig, out, "threads" + suffix)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="plots")
@@ -132,6 +171,7 @@ def main():
         suffix = "" if len(runs) == 1 else f"_P{j['machine']['ranks']}_{k}"
         breakdown(j, a.out, suffix)
         merge_by_rank(j, a.out, suffix)
+        threads(j, a.out, suffix)
     scaling(runs, a.out)
     print("wrote", ", ".join(sorted(os.listdir(a.out))))
 

@@ -124,7 +124,7 @@ void addRender(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--threads", o->threads,
                   "Threads per rank (default: $TETVR_THREADS, else the CPUs this process may run on)");
-  cmd->add_option("--band-rows", o->bandRows, "Image rows per thread band (default: about 16 bands per thread, 2-32 rows)");
+  cmd->add_option("--band-rows", o->bandRows, "Image rows per thread band (default: about 8 bands per thread, 4-64 rows)");
   cmd->add_flag("!--no-table", o->table, "Do not print the per-component time table at the end");
   cmd->callback([o] {
     Transport& world = cli::world();

@@ -14,7 +14,8 @@ void addSimulate(CLI::App& app) {
   auto* cmd = app.add_subcommand("simulate", "Predict what each of P ranks would do for a frame (no MPI)");
   struct Opts {
     std::string mesh, field, ranks = "128,1024,16384", interleave = "scanline,pixel", view = "iso", size = "400x400", json;
-    int depth = 0;
+    std::string threads = "1";
+    int depth = 0, bandRows = 0;
     bool mergePoints = false, parallel = false;
   };
   auto o = std::make_shared<Opts>();
@@ -27,28 +28,33 @@ void addSimulate(CLI::App& app) {
   cmd->add_flag("--parallel", o->parallel, "Orthographic projection");
   cmd->add_option("--size", o->size, "Image size WxH")->capture_default_str();
   cmd->add_option("--buffer-depth", o->depth, "Segments per buffer (default: the renderer's, 4000 / P in [64, 4000])");
+  cmd->add_option("--threads", o->threads, "Threads per rank, comma-separated (each thread draws bands of rows)")
+      ->capture_default_str();
+  cmd->add_option("--band-rows", o->bandRows, "Rows per thread band (default: the renderer's)");
   cmd->add_option("--json", o->json, "Write every rank's predicted counts as JSON");
   cmd->callback([o] {
     int W, H;
     parseSize(o->size, W, H);
-    std::vector<int> Ps;
     std::vector<Interleave> modes;
-    {
-      std::stringstream ss(o->ranks);
-      std::string t;
-      while (std::getline(ss, t, ',')) {
+    auto counts = [](const std::string& list, const char* flag, int most) {
+      std::vector<int> out;
+      for (const std::string& t : splitList(list)) {
         int p = 0;
+        size_t used = 0;
         try {
-          p = std::stoi(t);
+          p = std::stoi(t, &used);
         } catch (...) {
         }
-        if (p < 1 || p > (1 << 24)) throw InputError("--ranks: '" + t + "' is not a rank count");
-        Ps.push_back(p);
+        if (used != t.size() || p < 1 || p > most) throw InputError(std::string(flag) + ": '" + t + "' is not a count in [1, " + std::to_string(most) + "]");
+        out.push_back(p);
       }
-      std::stringstream si(o->interleave);
-      while (std::getline(si, t, ',')) modes.push_back(parseInterleave(t));
-    }
+      if (out.empty()) throw InputError(std::string(flag) + ": no count given");
+      return out;
+    };
+    const std::vector<int> Ps = counts(o->ranks, "--ranks", 1 << 24), Ts = counts(o->threads, "--threads", 1024);
+    for (const std::string& t : splitList(o->interleave)) modes.push_back(parseInterleave(t));
     if (o->depth < 0) throw InputError("--buffer-depth must be at least 1");
+    if (o->bandRows < 0) throw InputError("--band-rows must be at least 1");
     TetMesh mesh = loadTetMesh(o->mesh, {o->field, o->mergePoints});
     Bounds b = mesh.bounds();
     TransferFunction tf = defaultTransferFunction(mesh.scalarMin, mesh.scalarMax, b.diagonal());
@@ -56,24 +62,38 @@ void addSimulate(CLI::App& app) {
     ScaleModel model(mesh, cam, tf, W, H);
     std::printf("%s: %zu cells, view %s, %dx%d: %llu segments per frame\n", o->mesh.c_str(), mesh.cells.size(),
                 o->view.c_str(), W, H, (unsigned long long)model.totalSegments());
-    std::printf("%8s %-9s %6s %12s %12s %14s %14s %12s\n", "ranks", "interleave", "depth", "scan imbal.",
-                "merge imbal.", "MB sent/rank", "max MB sent", "msgs/rank");
+    std::printf("%8s %7s %-9s %6s %12s %12s %14s %14s %12s %9s %12s %11s\n", "ranks", "threads", "interleave", "depth",
+                "scan imbal.", "merge imbal.", "MB sent/rank", "max MB sent", "msgs/rank", "band rows",
+                "thread imbal.", "set-ups +%");
     nlohmann::json out = nlohmann::json::array();
     for (int P : Ps)
-      for (auto mode : modes) {
-        auto r = model.predict(P, mode, o->depth);
-        std::printf("%8d %-9s %6d %12.3f %12.3f %14.3f %14.3f %12.1f\n", P, interleaveName(mode), r.depth,
-                    r.scanImbalance, r.mergeImbalance, r.meanBytesSent / 1e6, r.maxBytesSent / 1e6, r.meanMessages);
-        if (!o->json.empty()) {
-          nlohmann::json ranks = nlohmann::json::array();
-          for (auto& q : r.perRank)
-            ranks.push_back({{"cells", q.cells}, {"segments_generated", q.segments}, {"segments_merged_in", q.mergedIn},
-                             {"segments_sent", q.sent}, {"messages_sent", q.messages}, {"bytes_sent", q.bytesSent}});
-          out.push_back({{"ranks", P}, {"interleave", interleaveName(mode)}, {"buffer_depth", r.depth},
-                         {"scan_imbalance", r.scanImbalance}, {"merge_imbalance", r.mergeImbalance},
-                         {"per_rank", ranks}});
+      for (int T : Ts)
+        for (auto mode : modes) {
+          auto r = model.predict(P, mode, o->depth, T, o->bandRows);
+          const double distinct = double(r.setups - r.duplicatedSetups);
+          std::printf("%8d %7d %-9s %6d %12.3f %12.3f %14.3f %14.3f %12.1f %9d %12.3f %11.2f\n", P, T,
+                      interleaveName(mode), r.depth, r.scanImbalance, r.mergeImbalance, r.meanBytesSent / 1e6,
+                      r.maxBytesSent / 1e6, r.meanMessages, r.bandRows, r.threadImbalance,
+                      distinct > 0 ? 100.0 * double(r.duplicatedSetups) / distinct : 0.0);
+          if (!o->json.empty()) {
+            nlohmann::json ranks = nlohmann::json::array();
+            for (size_t k = 0; k < r.perRank.size(); ++k) {
+              const auto& q = r.perRank[k];
+              nlohmann::json th = nlohmann::json::array();
+              for (int t = 0; t < T; ++t) {
+                const auto& p = r.perThread[k * size_t(T) + size_t(t)];
+                th.push_back({{"cells_set_up", p.setups}, {"segments_generated", p.segments}});
+              }
+              ranks.push_back({{"cells", q.cells}, {"segments_generated", q.segments}, {"segments_merged_in", q.mergedIn},
+                               {"segments_sent", q.sent}, {"messages_sent", q.messages}, {"bytes_sent", q.bytesSent},
+                               {"threads", th}});
+            }
+            out.push_back({{"ranks", P}, {"threads", T}, {"band_rows", r.bandRows}, {"interleave", interleaveName(mode)},
+                           {"buffer_depth", r.depth}, {"scan_imbalance", r.scanImbalance},
+                           {"merge_imbalance", r.mergeImbalance}, {"thread_imbalance", r.threadImbalance},
+                           {"cells_set_up", r.setups}, {"cells_set_up_again", r.duplicatedSetups}, {"per_rank", ranks}});
+          }
         }
-      }
     if (!o->json.empty()) std::ofstream(o->json) << out.dump(1) << "\n";
   });
 }

@@ -53,8 +53,8 @@ struct RenderOptions {
   // The buffer depth used at P ranks: bufferDepth, or fewer, larger messages
   // for few ranks and smaller ones for many (section 6): 4000 / P in [64, 4000].
   int bufferDepthFor(int ranks) const;
-  // The band height for T threads: bandRows, or about 16 bands per thread,
-  // within [2, 32] rows (docs/parallel.md).
+  // The band height for T threads: bandRows, or about 8 bands per thread,
+  // within [4, 64] rows (measured: docs/parallel.md).
   int bandRowsFor(int threads) const;
 };
 

@@ -29,7 +29,16 @@ Image Frame::run(FrameStats& st) {
   m_r.pool->run([this](int t) { project(t); });
   head.to(Component::Misc);
   m_order = m_r.tree.viewOrder(m_view.eye(), m_view.forward(), m_view.parallel());
+  for (int r : m_order) {
+    if (m_view.mayBeVisible(m_r.tree.regions[size_t(r)].cellBounds)) m_visible.push_back(r);
+    else ++m_culledRegions;
+  }
   m_r.local.resize(m_part.ownedCount() * 4);
+  if (T > 1) {
+    m_r.bins.resize(size_t(T) * size_t(T));
+    for (Lane& lane : m_r.lanes) prepareLane(lane);  // the bands
+    m_r.pool->run([this](int t) { bin(t); });
+  }
   const auto headTimes = head.finish();
 
   const auto lanesStart = Clock::now();
@@ -74,6 +83,58 @@ void Frame::project(int thread) {
   m_view.project(m_r.mesh.nodes.data(), begin, end, m_r.proj.data(), m_r.behind.data());
 }
 
+void Frame::bin(int thread) {
+  const size_t T = m_r.lanes.size();
+  const partition::KdTree& tree = m_r.tree;
+  // This thread's chunk: visible cells [from, to) of the visiting order.
+  uint64_t total = 0;
+  for (int r : m_visible) total += tree.regions[size_t(r)].end - tree.regions[size_t(r)].begin;
+  const uint64_t from = total * uint64_t(thread) / T, to = total * uint64_t(thread + 1) / T;
+  std::vector<uint32_t>* out = &m_r.bins[size_t(thread) * T];
+  for (size_t u = 0; u < T; ++u) out[u].clear();
+  Work& w = m_work[size_t(thread)];
+  const FrameContext fc{&m_view, m_r.mesh.nodes.data(), m_r.proj.data(), m_r.behind.data(), &m_pre};
+  const RowBands& rows = m_r.lanes[0].rows;  // every thread's bands have this height and count
+  const int h = rows.height;
+  uint64_t at = 0;  // visible cells before the current region
+  for (int r : m_visible) {
+    const auto& reg = tree.regions[size_t(r)];
+    const uint64_t n = reg.end - reg.begin;
+    if (at + n <= from || at >= to) {
+      at += n;
+      continue;
+    }
+    const uint32_t c0 = reg.begin + uint32_t(std::max(from, at) - at), c1 = reg.begin + uint32_t(std::min(to, at + n) - at);
+    at += n;
+    w.binned += c1 - c0;
+    for (uint32_t c = c0; c < c1; ++c) {
+      const uint32_t* v = m_r.mesh.cells[c].v;
+      const int nbehind = m_r.behind[v[0]] + m_r.behind[v[1]] + m_r.behind[v[2]] + m_r.behind[v[3]];
+      if (nbehind == 4) {
+        ++w.binCulled;
+        continue;
+      }
+      if (nbehind > 0) {  // clipped: every thread keeps its rows of it
+        ++w.binClipped;
+        for (size_t u = 0; u < T; ++u) out[u].push_back(c);
+        continue;
+      }
+      int64_t x0, x1, y0, y1, a, b, d, e;
+      screenBox(fc, v, x0, x1, y0, y1, a, b, d, e);
+      if (x0 > x1 || y0 > y1) {
+        ++w.binCulled;
+        continue;
+      }
+      const int b0 = int(y0) / h, b1 = int(y1) / h;
+      if (b1 - b0 + 1 >= int(T)) {  // bands of every thread
+        for (size_t u = 0; u < T; ++u) out[u].push_back(c);
+        continue;
+      }
+      for (int band = b0; band <= b1; ++band) out[size_t(band) % T].push_back(c);
+    }
+  }
+}
+
 void Frame::prepareLane(Lane& lane) {
   if (lane.store) return;
   const int T = int(m_r.lanes.size());
@@ -109,12 +170,17 @@ void Frame::scan(Lane& lane, Work& w) {
     auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
       store.insert(part.local(x, y), zin, zout, c[0], c[1], c[2], c[3]);
     };
-    for (int r : m_order) {
+    if (!lane.rows.all()) {  // the cells binned for this thread, chunk by chunk
+      tl.to(Component::Scvt);
+      const size_t T = m_r.lanes.size(), t = size_t(&lane - m_r.lanes.data());
+      for (size_t chunk = 0; chunk < T; ++chunk)
+        for (uint32_t c : m_r.bins[chunk * T + t])
+          scanConvertCell(fc, cells[c], cellValue ? cellValue + c : nullptr, lane.rows, sink, sc, lane.scratch);
+      tl.to(Component::Misc);
+      return;
+    }
+    for (int r : m_visible) {
       const auto& reg = tree.regions[size_t(r)];
-      if (!m_view.mayBeVisible(reg.cellBounds)) {
-        ++w.culledRegions;
-        continue;
-      }
       tl.to(Component::Scvt);
       for (uint32_t c = reg.begin; c < reg.end; ++c)
         scanConvertCell(fc, cells[c], cellValue ? cellValue + c : nullptr, lane.rows, sink, sc, lane.scratch);
@@ -152,15 +218,22 @@ void Frame::scan(Lane& lane, Work& w) {
     merge->resetAdded();
   };
   const uint32_t block = uint32_t(m_r.options.pollInterval);
+  // Several threads: this thread's binned cells, in visiting order, consumed
+  // as the walk over the regions and their checkpoint parts passes them.
+  const size_t T = m_r.lanes.size(), self = size_t(&lane - m_r.lanes.data());
+  size_t chunk = 0, at = 0;
+  auto nextBinned = [&]() -> uint32_t {
+    while (chunk < T && at == m_r.bins[chunk * T + self].size()) ++chunk, at = 0;
+    return chunk < T ? m_r.bins[chunk * T + self][at] : UINT32_MAX;
+  };
   uint64_t regionBase = 0;  // the place widths of the regions visited before
+  size_t visible = 0;       // the next entry of m_visible
   for (int r : m_order) {
     const auto& reg = tree.regions[size_t(r)];
     const uint64_t base = regionBase;
     regionBase += reg.placeWidth;
-    if (!m_view.mayBeVisible(reg.cellBounds)) {
-      ++w.culledRegions;
-      continue;
-    }
+    if (visible == m_visible.size() || m_visible[visible] != r) continue;  // culled
+    ++visible;
     // Checkpoints at S evenly spaced points of the region's cells, S from
     // the region's global size, so every rank (and each of its threads, in
     // its own exchange) calls the same number.
@@ -171,16 +244,31 @@ void Frame::scan(Lane& lane, Work& w) {
     for (uint64_t j = 1; j <= parts; ++j) {
       uint32_t c = reg.begin + uint32_t(count * (j - 1) / parts);
       const uint32_t stop = reg.begin + uint32_t(count * j / parts);
-      while (c < stop) {
-        tl.to(Component::Scvt);
-        const uint32_t e = std::min(stop, c + block);
-        while (c < e) {
-          cellOrder = uint32_t(base + tree.cellPlace[c]);
-          scanConvertCell(fc, cells[c], cellValue ? cellValue + c : nullptr, lane.rows, sink, sc, lane.scratch);
-          ++c;
-          if (merge->added() >= batchLimit) break;
+      if (T == 1) {
+        while (c < stop) {
+          tl.to(Component::Scvt);
+          const uint32_t e = std::min(stop, c + block);
+          while (c < e) {
+            cellOrder = uint32_t(base + tree.cellPlace[c]);
+            scanConvertCell(fc, cells[c], cellValue ? cellValue + c : nullptr, lane.rows, sink, sc, lane.scratch);
+            ++c;
+            if (merge->added() >= batchLimit) break;
+          }
+          flushBatch();
         }
-        flushBatch();
+      } else {
+        // (This region's cells are [reg.begin, reg.end): a later region's are not.)
+        auto here = [&](uint32_t k) { return k >= reg.begin && k < stop; };
+        for (uint32_t k = nextBinned(); here(k); k = nextBinned()) {
+          tl.to(Component::Scvt);
+          for (uint32_t n = 0; n < block && here(k); ++n, k = nextBinned()) {
+            cellOrder = uint32_t(base + tree.cellPlace[k]);
+            scanConvertCell(fc, cells[k], cellValue ? cellValue + k : nullptr, lane.rows, sink, sc, lane.scratch);
+            ++at;
+            if (merge->added() >= batchLimit) break;
+          }
+          flushBatch();
+        }
       }
       // Everything this rank sends after the checkpoint comes from later cells.
       if (S) ex->checkpoint(uint32_t(stop < reg.end ? base + tree.cellPlace[stop] : base + reg.placeWidth));
@@ -209,11 +297,17 @@ void Frame::composite(Lane& lane, Work& w) {
 }
 
 void Frame::collect(FrameStats& st) {
+  // Cells visited, culled and clipped: with one thread, its scan's counts;
+  // with several, the binning's (each cell is binned once).
   const Work& first = m_work[0];
   st.cells = first.counters.cells;
   st.culledCells = first.counters.culled;
   st.clippedCells = first.counters.clipped;
-  st.culledRegions = first.culledRegions;
+  if (m_work.size() > 1) {
+    st.cells = st.culledCells = st.clippedCells = 0;
+    for (const Work& w : m_work) st.cells += w.binned, st.culledCells += w.binCulled, st.clippedCells += w.binClipped;
+  }
+  st.culledRegions = m_culledRegions;
   uint64_t primary = 0;
   double busyMax = 0, busySum = 0;
   st.threads.clear();

@@ -1,8 +1,11 @@
 // One frame, in stages:
 //   project    every thread projects its share of the rank's nodes;
-//   (bin)      none: each thread walks the regions in view order and skips,
-//              after the screen-box test, the cells that touch none of its
-//              rows (measured cheaper than a binning pass: docs/parallel.md);
+//   bin        (several threads) each thread takes 1/T of the visible cells
+//              in visiting order, culls them and deals each to the threads
+//              whose rows its screen box touches (every thread for a cell
+//              crossing the near plane); so no thread walks every cell
+//              (measured: walking and culling all cells costs a thread 8-10
+//              ms per frame on Oxygen Post, docs/parallel.md);
 //   scan       each thread scan-converts the visible regions' cells for its
 //              rows, merges its own pixels' segments and routes the others'
 //              into its exchange, polling and meeting the checkpoints;
@@ -29,14 +32,17 @@ class Frame {
   Image run(FrameStats& stats);
 
  private:
-  // What one thread records.
-  struct Work {
+  // What one thread records (a cache line of its own: the counters are
+  // written in the hot loop).
+  struct alignas(128) Work {
     stats::Timeline tl;
     std::array<double, stats::kComponents> times{};
     ScanCounters counters;
-    uint64_t culledRegions = 0, peakHeld = 0;
+    uint64_t binned = 0, binCulled = 0, binClipped = 0;  // the cells this thread binned
+    uint64_t peakHeld = 0;
   };
   void project(int thread);
+  void bin(int thread);
   void prepareLane(Lane& lane);
   void scan(Lane& lane, Work& w);
   void finish(Lane& lane, Work& w);
@@ -50,6 +56,8 @@ class Frame {
   transfer::PreIntegrator m_pre;
   ImagePartition m_part;  // this rank's pixels (all rows)
   std::vector<int> m_order;
+  std::vector<int> m_visible;  // the regions in view order that may be visible
+  uint64_t m_culledRegions = 0;
   std::vector<Work> m_work;
   stats::Timeline m_tl;  // the calling thread: start, the wait for the threads, the gather
   double m_lanesWall = 0;

@@ -35,7 +35,7 @@ int RenderOptions::bufferDepthFor(int ranks) const {
 }
 
 int RenderOptions::bandRowsFor(int threadCount) const {
-  return bandRows > 0 ? bandRows : std::clamp(height / (16 * std::max(1, threadCount)), 2, 32);
+  return bandRows > 0 ? bandRows : std::clamp(height / (8 * std::max(1, threadCount)), 4, 64);
 }
 
 int defaultThreadCount() {

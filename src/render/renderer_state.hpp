@@ -45,6 +45,9 @@ struct RendererState {
   std::vector<Lane> lanes;  // one per thread
   std::unique_ptr<WorkerPool> pool;
   std::vector<float> local;  // the composited owned pixels
+  // Several threads: the cells binned by thread, bins[c * T + t] holding the
+  // cells of chunk c (of the visiting order) that touch thread t's rows.
+  std::vector<std::vector<uint32_t>> bins;
 
   void build(const MeshPart& p, const RenderOptions& o, Transport* transport);
   // The threads: how many, their bands and channels.

@@ -72,15 +72,11 @@ ModelResult ScaleModel::predict(int P, Interleave mode, int depth, int threads, 
     if (m_rowLo[c] == kCulled) continue;
     ModelThread* lanes = &r.perThread[(c % size_t(P)) * size_t(T)];
     ++distinct;
-    if (m_rowLo[c] == kClipped || m_rowHi[c] - m_rowLo[c] + 1 >= h * T) {
+    if (m_rowLo[c] == kClipped || m_rowHi[c] / h - m_rowLo[c] / h + 1 >= T) {  // bands of every thread
       for (int t = 0; t < T; ++t) ++lanes[t].setups;
       continue;
     }
-    int last = -1;
-    for (int y = m_rowLo[c]; y <= m_rowHi[c]; y = (y / h + 1) * h) {
-      const int t = laneOf(y);
-      if (t != last) ++lanes[t].setups, last = t;
-    }
+    for (int band = m_rowLo[c] / h; band <= m_rowHi[c] / h; ++band) ++lanes[band % T].setups;
   }
   for (auto& q : r.perThread) r.setups += q.setups;
   r.duplicatedSetups = r.setups - distinct;

@@ -265,12 +265,14 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, const 
   // and so the front and back faces, are constant. Only the pixels inside the
   // projection are visited.
   const int n = x1 - x0 + 1;
+  int bandEnd = rows.bandEnd(rows.next(y0));  // (divisions only where a band ends)
   for (int y = rows.next(y0); y <= y1; ++y) {
-    if (!rows.all() && !rows.owns(y)) {  // the next band of these rows (edge functions step exactly)
+    if (y > bandEnd) {  // on to the next band of these rows (the edge functions step exactly)
       const int to = rows.next(y);
       if (to > y1) break;
       for (int e = 0; e < 6; ++e) Erow[e] += Int(to - y) * sy[e];
       y = to;
+      bandEnd = rows.bandEnd(y);
     }
     unsigned bits = 0;
     int brk[6], flips[6], m = 0;  // the edges that flip on this row, by breakpoint

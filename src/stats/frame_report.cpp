@@ -130,6 +130,37 @@ std::string breakdownTable(const std::vector<std::vector<FrameStats>>& frames) {
                   lo, mean, hi, mean > 0 ? hi / mean : 1.0);
     out += line;
   }
+  // The threads: each one's times and work (mean over the ranks, summed over
+  // the frames), the imbalance and the cells set up by more than one thread.
+  const size_t T = frames[0][0].threads.size();
+  if (T > 1) {
+    std::vector<std::array<double, 5>> th(T, std::array<double, 5>{});
+    double imbSum = 0, imbMax = 0, setups = 0, again = 0;
+    for (auto& f : frames)
+      for (auto& r : f) {
+        imbSum += r.threadImbalance / double(frames.size() * P);
+        imbMax = std::max(imbMax, r.threadImbalance);
+        setups += double(r.setups), again += double(r.duplicatedSetups);
+        for (size_t t = 0; t < T && t < r.threads.size(); ++t) {
+          const ThreadStats& q = r.threads[t];
+          const double v[5] = {q.scan, q.merge, q.busy, double(q.setups), double(q.segments)};
+          for (int k = 0; k < 5; ++k) th[t][size_t(k)] += v[k] / double(P);
+        }
+      }
+    std::snprintf(line, sizeof line, "%-10s %10s %10s %10s %12s %12s\n", "thread", "t_scvt s", "t_merge s", "busy s",
+                  "cells set up", "segments");
+    out += line;
+    for (size_t t = 0; t < T; ++t) {
+      std::snprintf(line, sizeof line, "%-10zu %10.4f %10.4f %10.4f %12.0f %12.0f\n", t, th[t][0], th[t][1], th[t][2],
+                    th[t][3], th[t][4]);
+      out += line;
+    }
+    std::snprintf(line, sizeof line,
+                  "%zu threads per rank: imbalance (max/mean busy) %.3f mean, %.3f worst; cells set up again by another "
+                  "thread: %.0f (%.2f%% of set-ups)\n",
+                  T, imbSum, imbMax, again, setups > 0 ? 100 * again / setups : 0.0);
+    out += line;
+  }
   std::snprintf(line, sizeof line, "%zu frame(s) on %zu rank(s): %.4f s per frame, %.2f frames/s\n", frames.size(), P,
                 wall / double(frames.size()), wall > 0 ? double(frames.size()) / wall : 0.0);
   out += line;
