@@ -17,7 +17,7 @@ render() {  # P, label, rep, extra args
   # One rank per core where they fit (steadier timings); oversubscribed otherwise.
   if [ "$P" -le "$(nproc)" ]; then bind=(--bind-to core); else bind=(--oversubscribe --bind-to none); fi
   mpiexec "${bind[@]}" -n "$P" build/tetvr render "$data" --size 400x400 --view $views \
-    --out '' --no-table --stats "$out/$label.$r.json" "$@" 2>/dev/null
+    --out '' --no-table --threads 1 --stats "$out/$label.$r.json" "$@" 2>/dev/null
 }
 report() {  # P, label
   local P=$1 label=$2

@@ -57,7 +57,8 @@ void advance(Slab& s, double t) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
+  int provided = 0;  // the renderer's threads each call MPI: ask for MPI_THREAD_MULTIPLE
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided);
   const int steps = argc > 1 ? std::atoi(argv[1]) : 3;
   const std::string prefix = argc > 2 ? argv[2] : "insitu";
   int world = 0;

@@ -17,7 +17,8 @@
 using namespace tetvr;
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
+  int provided = 0;  // the renderer's threads each call MPI: ask for MPI_THREAD_MULTIPLE
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided);
   int world = 0, P = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &world);
   MPI_Comm_size(MPI_COMM_WORLD, &P);
@@ -61,12 +62,18 @@ int main(int argc, char** argv) {
     part.globalNodeIds = ArrayView::of<int64_t>(ids);
     RenderOptions o;
     o.width = 64, o.height = 48, o.earlyTermination = 1.0;
+    o.threads = 2;  // two threads per rank in each renderer, each with its own duplicate of the sub-communicator
     const Bounds b = mesh.bounds();
     TransferFunction tf = defaultTransferFunction(mesh.scalarMin, mesh.scalarMax, b.diagonal());
     tf.unitDistance = b.diagonal() / 8;
     try {
       auto transport = makeMpiTransport(sub);
       Renderer r(part, o, transport.get());
+      ++checks;
+      if (r.setupStats().threads != 2) {
+        ++failures;
+        std::cerr << "FAIL: " << r.setupStats().threads << " thread(s) per rank (" << r.setupStats().threadNote << ")\n";
+      }
       for (const char* view : {"+x", "iso"}) {
         const Camera cam = presetCamera(view, b, view[0] == '+');
         Image img = r.render(cam, tf);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -44,6 +45,25 @@ int checkStats(const nlohmann::json& j) {
       dropped += k.at("segments_dropped").get<uint64_t>();
       composited += k.at("runs_composited").get<uint64_t>();
       EXPECT_EQ(k.at("bytes_sent").get<uint64_t>(), 32 * k.at("segments_sent").get<uint64_t>());
+      if (j.at("settings").contains("threads")) {  // the threads' share of the rank's work
+        const auto& th = r.at("threads");
+        EXPECT_EQ(int(th.size()), j.at("settings").at("threads").get<int>());
+        uint64_t segs = 0, setups = 0;
+        double busyMax = 0, busySum = 0;
+        for (auto& t : th) {
+          for (const char* c : {"thread", "t_scvt", "t_merge", "busy_s", "cells_set_up", "segments_generated"})
+            EXPECT_TRUE(t.contains(c)) << c;
+          segs += t.at("segments_generated").get<uint64_t>();
+          setups += t.at("cells_set_up").get<uint64_t>();
+          busyMax = std::max(busyMax, t.at("busy_s").get<double>());
+          busySum += t.at("busy_s").get<double>();
+          EXPECT_LE(t.at("t_scvt").get<double>() + t.at("t_merge").get<double>(), t.at("busy_s").get<double>() + 1e-4);
+        }
+        EXPECT_EQ(segs, k.at("segments_generated").get<uint64_t>());
+        EXPECT_EQ(setups, k.at("cells_set_up").get<uint64_t>());
+        EXPECT_LE(k.at("cells_set_up_again").get<uint64_t>(), setups);
+        EXPECT_NEAR(r.at("thread_imbalance").get<double>(), busySum > 0 ? busyMax / (busySum / double(th.size())) : 1, 1e-9);
+      }
     }
     EXPECT_EQ(sent, received);                           // nothing lost in the exchange
     EXPECT_EQ(generated, mergedIn);                      // every segment reached its pixel's owner
@@ -73,6 +93,18 @@ TEST(Stats, FreshSingleRankRunFollowsTheSchema) {
             0);
   std::ifstream in(s);
   EXPECT_EQ(checkStats(nlohmann::json::parse(in)), 1);
+}
+
+TEST(Stats, FreshThreadedRunFollowsTheSchema) {
+  std::string s = tetvr::test::outputPath("stats_threads.json");
+  ASSERT_EQ(run(std::string(TETVR_CLI) + " render " + tetvr::test::dataPath("vtk_post_small/post.vtk") +
+                " --size 64x64 --view +x,iso --threads 3 --out '' --no-table --stats " + s + " 2>/dev/null"),
+            0);
+  std::ifstream in(s);
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j.at("settings").at("threads"), 3);
+  EXPECT_GE(j.at("settings").at("band_rows").get<int>(), 1);
+  EXPECT_EQ(checkStats(j), 1);
 }
 
 TEST(Stats, PlotMakesTheChartsFromAStoredFile) {
