@@ -3,6 +3,7 @@ project(tetvr VERSION 0.1.0 LANGUAGES CXX)
 
 option(TETVR_BUILD_TESTS "Build the tests" ON)
 option(TETVR_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
+option(TETVR_TSAN "Build with ThreadSanitizer" OFF)
 # The scan converter takes four pixels at a time in AVX lanes where the CPU it
 # is built for has AVX2, two (SSE2) otherwise. OFF for binaries that must run
 # on other CPUs than the one building them.

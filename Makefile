@@ -5,7 +5,7 @@ JOBS ?= $(shell nproc)
 export OMPI_ALLOW_RUN_AS_ROOT=1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 
-.PHONY: all deps configure build demo test test-asan bench clean format
+.PHONY: all deps configure build demo test test-asan test-tsan bench clean format
 
 all: build
 
@@ -36,8 +36,15 @@ test-asan: deps
 	cmake --build build-asan -j $(JOBS) --target tetvr_unit_tests
 	cd build-asan && ctest --output-on-failure -j $(JOBS) -L unit
 
+# The threaded and in-process-parallel unit tests under ThreadSanitizer.
+test-tsan: deps
+	cmake --preset tsan
+	cmake --build build-tsan -j $(JOBS) --target tetvr_unit_tests
+	cd build-tsan && TSAN_OPTIONS=halt_on_error=1 ./tests/tetvr_unit_tests \
+	  --gtest_filter='*Threads*:*ThreadOptions*:*LocalTransport*:*SegmentExchange*:*Decomposition*:*OrderedMerge*'
+
 bench: build
 	./bench/run_bench.sh
 
 clean:
-	rm -rf $(BUILD) build-asan
+	rm -rf $(BUILD) build-asan build-tsan
