@@ -12,6 +12,7 @@
 //   tetvr::Image img = renderer.render(camera, tf);   // full image on rank 0
 //   renderer.setScalars(next);                        // a new time step
 #pragma once
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -148,6 +149,13 @@ class Renderer {
   void setScalars(const MeshPart& values);
   // The next frames' image size.
   void setImageSize(int width, int height);
+  // While *flag is true, render() stops at its next check (every few
+  // thousand cells per thread, and inside every wait for other ranks) and
+  // throws Cancelled; null: never. Over several ranks set it on every rank
+  // (a Ctrl-C under mpiexec reaches them all), or the others wait for the
+  // cancelled one. With one rank the renderer stays usable for the next
+  // frame; over several, a cancelled renderer can only be destroyed.
+  void setCancelFlag(const std::atomic<bool>* flag);
 
   const RenderOptions& options() const;
   const SetupStats& setupStats() const;

@@ -39,4 +39,10 @@ class InputError : public std::runtime_error {
   explicit InputError(const std::string& what) : std::runtime_error(what) {}
 };
 
+// A render stopped by its cancel flag (Renderer::setCancelFlag).
+class Cancelled : public std::runtime_error {
+ public:
+  Cancelled() : std::runtime_error("render cancelled") {}
+};
+
 }  // namespace tetvr

@@ -188,6 +188,11 @@ size_t SegmentExchange::pollAs(bool chargePoll) {
   return total;
 }
 
+void SegmentExchange::idle() {
+  if (m_cancel && m_cancel->load(std::memory_order_relaxed)) throw Cancelled();
+  m_impl->backoff.idle();
+}
+
 void SegmentExchange::checkpoint(uint32_t frontier) {
   Impl& m = *m_impl;
   for (int d = 0; d < m.size; ++d) {
@@ -202,7 +207,7 @@ void SegmentExchange::checkpoint(uint32_t frontier) {
     const bool progressed = pollAs(false) > 0;
     if (m.t->test(barrier)) break;
     if (progressed) m.backoff.reset();
-    else m.backoff.idle();
+    else idle();
   }
 }
 
@@ -247,7 +252,7 @@ void SegmentExchange::sendCurrent(int dest, uint32_t frontier) {
   while (true) {
     if (pollAs(false) > 0) m.backoff.reset();
     if (m.t->test(m.sendReq[next])) break;
-    m.backoff.idle();
+    idle();
   }
 }
 
@@ -285,7 +290,7 @@ void SegmentExchange::finish() {
       if (m.t->test(barrier)) break;
     }
     if (progressed) m.backoff.reset();
-    else m.backoff.idle();
+    else idle();
   }
   stats::Scoped sync(m.tl, Component::SyncWait);
   // All messages of the frame are matched: cancel the idle receives and

@@ -27,6 +27,7 @@
 //
 // The exchange talks to the other ranks only through a Transport.
 #pragma once
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -109,6 +110,8 @@ class SegmentExchange {
   void checkpoint(uint32_t frontier);
   const ExchangeCounters& counters() const { return m_counters; }
   int depth() const { return m_depth; }
+  // Every wait throws Cancelled once *flag is true (null: never).
+  void setCancelFlag(const std::atomic<bool>* flag) { m_cancel = flag; }
 
  private:
   struct Out {
@@ -126,6 +129,8 @@ class SegmentExchange {
   int m_depth, m_nbuf;
   int m_slot;  // records per buffer: m_depth segments and the trailer
   bool m_stream = false;  // the send buffers are 16-byte aligned (streaming stores)
+  const std::atomic<bool>* m_cancel = nullptr;
+  void idle();  // one back-off step of a wait (checks the cancel flag)
   ExchangeCounters m_counters;
 };
 

@@ -173,14 +173,20 @@ void Frame::scan(Lane& lane, Work& w) {
     if (!lane.rows.all()) {  // the cells binned for this thread, chunk by chunk
       tl.to(Component::Scvt);
       const size_t T = m_r.lanes.size(), t = size_t(&lane - m_r.lanes.data());
-      for (size_t chunk = 0; chunk < T; ++chunk)
-        for (uint32_t c : m_r.bins[chunk * T + t])
+      for (size_t chunk = 0; chunk < T; ++chunk) {
+        const std::vector<uint32_t>& list = m_r.bins[chunk * T + t];
+        for (size_t i = 0; i < list.size(); ++i) {
+          if (i % 4096 == 0) m_r.checkCancel();
+          const uint32_t c = list[i];
           scanConvertCell(fc, cells[c], cellValue ? cellValue + c : nullptr, lane.rows, sink, sc, lane.scratch);
+        }
+      }
       tl.to(Component::Misc);
       return;
     }
     for (int r : m_visible) {
       const auto& reg = tree.regions[size_t(r)];
+      m_r.checkCancel();
       tl.to(Component::Scvt);
       for (uint32_t c = reg.begin; c < reg.end; ++c)
         scanConvertCell(fc, cells[c], cellValue ? cellValue + c : nullptr, lane.rows, sink, sc, lane.scratch);
@@ -208,6 +214,7 @@ void Frame::scan(Lane& lane, Work& w) {
   // (Only switching components when there is work for them keeps the timer
   // cost low for the many cells that cover no pixel.)
   auto flushBatch = [&] {
+    m_r.checkCancel();
     ex->poll();
     w.peakHeld = std::max<uint64_t>(w.peakHeld, store.counters().runs + merge->waiting());
     merge->advance(m_me, cellOrder);  // every own segment up to this cell is queued

@@ -158,6 +158,12 @@ void Renderer::setScalars(const MeshPart& values) {
   partition::routeScalars(m.route, values, m.tree.cellOrder, m.mesh, *m.t);
 }
 
+void Renderer::setCancelFlag(const std::atomic<bool>* flag) {
+  m_impl->cancel = flag;
+  for (auto& lane : m_impl->lanes)
+    if (lane.exchange) lane.exchange->setCancelFlag(flag);
+}
+
 void Renderer::setImageSize(int width, int height) {
   Impl& m = *m_impl;
   RenderOptions o = m.options;

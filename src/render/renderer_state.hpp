@@ -48,6 +48,10 @@ struct RendererState {
   // Several threads: the cells binned by thread, bins[c * T + t] holding the
   // cells of chunk c (of the visiting order) that touch thread t's rows.
   std::vector<std::vector<uint32_t>> bins;
+  const std::atomic<bool>* cancel = nullptr;  // Renderer::setCancelFlag
+  void checkCancel() const {
+    if (cancel && cancel->load(std::memory_order_relaxed)) throw Cancelled();
+  }
 
   void build(const MeshPart& p, const RenderOptions& o, Transport* transport);
   // The threads: how many, their bands and channels.

@@ -123,6 +123,25 @@ INSTANTIATE_TEST_SUITE_P(RanksAndInterleaves, Threads,
                                   "_bands" + std::to_string(p.param.bandRows);
                          });
 
+TEST(Cancel, AFlaggedRenderStopsAndTheNextOneIsWhole) {
+  const TetMesh mesh = generateWing(20000);
+  const Bounds b = mesh.bounds();
+  const TransferFunction tf = defaultTransferFunction(mesh.scalarMin, mesh.scalarMax, b.diagonal());
+  const Camera cam = presetCamera("iso", b, false);
+  for (int T : {1, 3}) {
+    RenderOptions o;
+    o.width = 64, o.height = 57, o.threads = T;
+    Renderer r(mesh, o);
+    const Image want = r.render(cam, tf);
+    std::atomic<bool> stop{true};
+    r.setCancelFlag(&stop);
+    EXPECT_THROW(r.render(cam, tf), Cancelled) << T << " threads";
+    stop = false;
+    const Image again = r.render(cam, tf);
+    EXPECT_EQ(std::memcmp(again.rgba.data(), want.rgba.data(), want.rgba.size() * sizeof(float)), 0) << T << " threads";
+  }
+}
+
 TEST(ThreadOptions, OutOfRangeCountsAreInputErrors) {
   RenderOptions o;
   o.threads = -1;
