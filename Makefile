@@ -30,6 +30,7 @@ demo: build
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 	./scripts/check-example.sh
+	./scripts/check-python.sh
 
 test-asan: deps
 	cmake --preset asan

@@ -19,7 +19,7 @@
 
 namespace tetvr::render {
 
-struct Lane {
+struct alignas(64) Lane {
   RowBands rows;
   std::unique_ptr<Transport> channel;  // P > 1: this thread's duplicate of the transport
   std::unique_ptr<comm::SegmentExchange> exchange;

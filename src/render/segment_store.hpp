@@ -28,7 +28,11 @@ struct MergeCounters {
   uint64_t peakRuns = 0;   // the most runs held at once
 };
 
-class SegmentStore {
+// Each thread has its own store: cache-line aligned (and so padded) so that
+// one store's counters, written on every insert, never share a line with
+// another's fields (measured: two threads' stores allocated side by side ran
+// a frame 1.5x slower).
+class alignas(64) SegmentStore {
  public:
   // `opaque`: a run with alpha >= opaque hides what lies behind it (1 disables).
   SegmentStore(size_t pixels, float opaque);

@@ -61,7 +61,7 @@ nlohmann::json TransferFunction::toJson() const {
   nlohmann::json j;
   j["colors"] = colors;
   j["opacity"] = opacity;
-  j["unit_distance"] = unitDistance;
+  if (unitDistance > 0) j["unit_distance"] = unitDistance;  // unset (a ParaView preset): left out, chosen from the mesh
   j["background"] = background;
   return j;
 }

@@ -1,0 +1,32 @@
+"""Shared fixtures: where the CLI and the data are, and a CLI render to compare with."""
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CLI = os.environ.get("TETVR_CLI", os.path.join(ROOT, "build", "tetvr"))
+DATA = os.environ.get("TETVR_SHARED_DATA", os.path.join(os.path.dirname(ROOT), "shared", "data"))
+
+
+@pytest.fixture(scope="session")
+def post_path():
+    p = os.path.join(DATA, "vtk_post_small", "post.vtk")
+    if not os.path.exists(p):
+        pytest.skip(f"{p}: the shared data is not here")
+    return p
+
+
+@pytest.fixture(scope="session")
+def cli():
+    if not os.path.exists(CLI):
+        pytest.skip(f"{CLI}: build the CLI first (make)")
+
+    def run(args, tmp):
+        out = os.path.join(tmp, "cli.npy")
+        subprocess.run([CLI, "render", *args, "--raw", out, "--out", "", "--no-table"], check=True,
+                       stderr=subprocess.DEVNULL)
+        return np.load(out)
+
+    return run

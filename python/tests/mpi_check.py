@@ -1,0 +1,66 @@
+"""Under mpiexec -n 3: tetvr.Renderer on mpi4py's COMM_WORLD and on a split
+sub-communicator, each image equal to the one-process image (within 1e-6:
+the k-d tree's cuts depend on the rank count). Prints 'mpi_check: all passed'."""
+import os
+import sys
+
+import numpy as np
+from mpi4py import MPI
+
+import tetvr
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from conftest import DATA  # noqa: E402
+
+world = MPI.COMM_WORLD
+me, P = world.Get_rank(), world.Get_size()
+mesh = tetvr.read(os.path.join(DATA, "vtk_post_small", "post.vtk"))
+tets = mesh.tetrahedra("Pressure")
+pts, cells, s = tets.points(), tets.tets().astype(np.int64), tets.scalars()
+failures = checks = 0
+
+
+def check(ok, what):
+    global failures, checks
+    checks += 1
+    if not ok:
+        failures += 1
+        print(f"FAIL (rank {me}): {what}", flush=True)
+
+
+views = ["+x", "iso"]
+want = {v: tetvr.render(mesh, field="Pressure", view=v, size=(64, 48), threads=1) for v in views}
+
+# COMM_WORLD: rank 0 holds the mesh, dealt round robin.
+r = tetvr.Renderer(mesh if me == 0 else None, comm=world, field="Pressure", size=(64, 48),
+                   distribution="round-robin")
+for v in views:
+    img = r.render(view=v)
+    if me == 0:
+        check(img is not None and np.abs(img - want[v]).max() <= 1e-6, f"world, view {v}")
+        check(len(r.stats["ranks"]) == P, "stats of every rank on rank 0")
+    else:
+        check(img is None, "the image only on rank 0")
+
+# A split: even ranks and odd ranks, each rank its own slab of cells (no ids:
+# interface points are matched by their exact coordinates), two threads each.
+sub = world.Split(me % 2, me)
+n, k = sub.Get_size(), sub.Get_rank()
+order = np.argsort(pts[cells[:, 0], 0], kind="stable")
+mine = np.sort(order[k * len(order) // n:(k + 1) * len(order) // n])
+used, local = np.unique(cells[mine], return_inverse=True)
+part = tetvr.Mesh(pts[used], local.reshape(-1, 4), point_data={"Pressure": s[used]})
+rs = tetvr.Renderer(part, comm=sub, size=(64, 48), threads=2)
+check(rs.setup["threads"] == 2, f"two threads per rank ({rs.setup['thread_note']})")
+for v in views:
+    img = rs.render(view=v)  # (the renderer's bounds are the global ones)
+    if k == 0:
+        check(img is not None and np.abs(img - want[v]).max() <= 1e-6, f"sub-communicator {me % 2} ({n} ranks), view {v}")
+sub.Free()
+
+total, count = world.allreduce(failures), world.allreduce(checks)
+if me == 0:
+    print(f"mpi_check: all passed ({count} checks on {P} ranks)" if total == 0 else f"mpi_check: {total} of {count} failed",
+          flush=True)
+sys.exit(1 if total else 0)

@@ -1,0 +1,78 @@
+"""Bad input raises ValueError, OSError or TypeError with the CLI's message; never a crash."""
+import numpy as np
+import pytest
+
+import tetvr
+
+PTS = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+TET = np.array([[0, 1, 2, 3]])
+
+
+def test_shapes():
+    with pytest.raises(ValueError, match=r"points: expected shape \(n, 3\)"):
+        tetvr.Mesh(PTS[:, :2], TET)
+    with pytest.raises(ValueError, match=r"tets: expected shape \(n, 4\)"):
+        tetvr.Mesh(PTS, TET[:, :3])
+    with pytest.raises(ValueError, match="point data 's': 3 values for 4 points"):
+        tetvr.Mesh(PTS, TET, point_data={"s": np.zeros(3)})
+
+
+def test_index_out_of_range_and_nan():
+    with pytest.raises(ValueError, match=r"point index 7 out of range \[0, 4\)"):
+        tetvr.Mesh(PTS, np.array([[0, 1, 2, 7]]))
+    with pytest.raises(ValueError, match="NaN"):
+        tetvr.Mesh(np.where(PTS == 1, np.nan, PTS), TET)
+    with pytest.raises(ValueError, match="NaN"):
+        tetvr.Mesh(PTS, TET, point_data={"s": np.array([0, 1, np.nan, 2])})
+
+
+def test_types():
+    with pytest.raises(TypeError, match="expected numbers"):
+        tetvr.Mesh(np.array([["a", "b", "c"]] * 4), TET)
+    with pytest.raises(TypeError, match="unknown option 'colour'"):
+        tetvr.Renderer(tetvr.Mesh(PTS, TET, point_data={"s": np.arange(4.0)}), colour="red")
+    with pytest.raises(TypeError, match="expected a tetvr.Mesh"):
+        tetvr.Renderer("mesh.vtk")
+    with pytest.raises(TypeError, match="comm: expected an mpi4py communicator"):
+        tetvr.Renderer(tetvr.Mesh(PTS, TET, point_data={"s": np.arange(4.0)}), comm=3)
+
+
+def test_bad_options_name_the_setting():
+    m = tetvr.Mesh(PTS, TET, point_data={"s": np.arange(4.0)})
+    with pytest.raises(ValueError, match="interleave 'diagonal'"):
+        tetvr.Renderer(m, interleave="diagonal")
+    with pytest.raises(ValueError, match="regions must be at least 1"):
+        tetvr.Renderer(m, regions=0)
+    with pytest.raises(ValueError, match="size 0x10"):
+        tetvr.render(m, size=(0, 10))
+    with pytest.raises(ValueError, match="unknown view 'top'"):
+        tetvr.render(m, view="top")
+    with pytest.raises(ValueError, match="no point or cell array 'q'"):
+        tetvr.render(m, field="q")
+    with pytest.raises(ValueError, match="threads must lie in"):
+        tetvr.render(m, threads=-2)
+
+
+def test_files(tmp_path):
+    with pytest.raises(FileNotFoundError, match="nope.vtk: cannot open"):
+        tetvr.read(tmp_path / "nope.vtk")
+    bad = tmp_path / "bad.vtk"
+    bad.write_text("# vtk DataFile Version 3.0\nbroken\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 4 float\n0 0 0 1\n")
+    with pytest.raises(ValueError, match="bad.vtk"):
+        tetvr.read(bad)
+    with pytest.raises(OSError):
+        tetvr.render(tetvr.Mesh(PTS, TET, point_data={"s": np.arange(4.0)}), tf=str(tmp_path / "missing_tf.json"))
+    badtf = tmp_path / "tf.json"
+    badtf.write_text('{"colors": "red"}')
+    with pytest.raises(ValueError, match="tf.json"):
+        tetvr.render(tetvr.Mesh(PTS, TET, point_data={"s": np.arange(4.0)}), tf=str(badtf))
+    with pytest.raises(ValueError, match="not a matplotlib colormap"):
+        tetvr.render(tetvr.Mesh(PTS, TET, point_data={"s": np.arange(4.0)}), tf="no-such-map")
+
+
+def test_degenerate_and_empty():
+    flat = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], float)
+    with pytest.raises(ValueError, match="no cells with non-zero volume"):
+        tetvr.render(tetvr.Mesh(flat, TET, point_data={"s": np.arange(4.0)}))
+    with pytest.raises(ValueError):
+        tetvr.render(tetvr.Mesh(np.zeros((0, 3)), np.zeros((0, 4), int), point_data={"s": np.zeros(0)}))
