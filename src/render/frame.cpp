@@ -1,6 +1,5 @@
 #include "render/frame.hpp"
 
-#include <chrono>
 #include <stdexcept>
 
 namespace tetvr::render {
@@ -18,8 +17,10 @@ Frame::Frame(RendererState& r, const Camera& camera, const TransferFunction& tf)
       m_part(m_W, m_H, m_P, m_me, r.options.interleave) {}
 
 Image Frame::run(FrameStats& st) {
-  using Clock = std::chrono::steady_clock;
-  const auto start = Clock::now();
+  // One clock for the frame, the threads' timelines and the stages (the
+  // time-stamp counter of stats/timeline.hpp).
+  const uint64_t start = stats::ticks();
+  auto since = [](uint64_t t0) { return double(stats::ticks() - t0) * stats::secondsPerTick(); };
   const int T = int(m_r.lanes.size());
   m_work.assign(size_t(T), Work{});
   stats::Timeline head;
@@ -41,7 +42,7 @@ Image Frame::run(FrameStats& st) {
   }
   const auto headTimes = head.finish();
 
-  const auto lanesStart = Clock::now();
+  const uint64_t lanesStart = stats::ticks();
   m_r.pool->run([this](int t) {
     Lane& lane = m_r.lanes[size_t(t)];
     Work& w = m_work[size_t(t)];
@@ -52,7 +53,7 @@ Image Frame::run(FrameStats& st) {
     composite(lane, w);
     w.times = w.tl.finish();
   });
-  m_lanesWall = std::chrono::duration<double>(Clock::now() - lanesStart).count();
+  m_lanesWall = since(lanesStart);
 
   stats::Timeline tail;
   tail.start(Component::SyncWait);  // gathering the image and the end-of-frame checks
@@ -71,8 +72,14 @@ Image Frame::run(FrameStats& st) {
   }
   for (int c = 0; c < stats::kComponents; ++c) sum[size_t(c)] += headTimes[size_t(c)] + tailTimes[size_t(c)];
   sum[size_t(Component::SyncWait)] += std::max(0.0, m_lanesWall - meanSpan);
+  st.seconds = since(start);
+  // What lies between the stages (handing the work to the threads, a
+  // descheduled moment there) is synchronisation too: the components tile
+  // the frame.
+  double accounted = 0;
+  for (double v : sum) accounted += v;
+  sum[size_t(Component::SyncWait)] += std::max(0.0, st.seconds - accounted);
   stats::toFrameTimes(sum, st.times);
-  st.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   st.peakMemoryBytes = peakResidentBytes();
   return img;
 }
