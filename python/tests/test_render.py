@@ -197,3 +197,15 @@ def test_ctrl_c_stops_a_long_render(post_path):
     assert stopped < 1.5, f"took {stopped:.2f} s to stop"
     # The renderer still works.
     assert r.render(view="+x", size=(32, 32)).shape == (32, 32, 4)
+
+
+def test_pvtu_pieces_read_as_one_mesh(post_path, tmp_path):
+    import subprocess
+
+    from conftest import CLI
+
+    pvtu = str(tmp_path / "post.pvtu")
+    subprocess.run([CLI, "split", post_path, "--pieces", "3", "--out", pvtu], check=True, stdout=subprocess.DEVNULL)
+    whole = tetvr.render(tetvr.read(post_path), field="Pressure", size=(48, 40), early_termination=1.0)
+    pieces = tetvr.render(tetvr.read(pvtu), field="Pressure", size=(48, 40), early_termination=1.0)
+    assert np.abs(np.asarray(pieces) - np.asarray(whole)).max() <= 1e-6
