@@ -206,8 +206,8 @@ class VtuParser {
       // The header and the compressed blocks are two separate base64 chunks.
       std::string first = base64Decode(encoded.substr(0, std::min(encoded.size(), ((hs + 2) / 3) * 4)), m_fail, what);
       uint64_t nb = loadHeader(first, 0);
-      if (nb > (1u << 30)) m_fail(what + ": absurd compressed block count " + std::to_string(nb));
-      size_t hlen = (3 + nb) * hs, hchars = ((hlen + 2) / 3) * 4;
+      if (nb > encoded.size()) m_fail(what + ": compressed block count " + std::to_string(nb) + " beyond the data");
+      size_t hlen = size_t(3 + nb) * hs, hchars = ((hlen + 2) / 3) * 4;
       if (hchars > encoded.size()) m_fail(what + ": compressed header truncated");
       std::string head = base64Decode(encoded.substr(0, hchars), m_fail, what);
       std::string rest = base64Decode(encoded.substr(hchars), m_fail, what);
@@ -215,30 +215,47 @@ class VtuParser {
       bytes = head + rest;
     }
     if (!m_compressed) {
-      uint64_t n = loadHeader(bytes, 0);
-      if (hs + n > bytes.size())
+      const uint64_t n = loadHeader(bytes, 0);
+      if (n > bytes.size() - hs)  // (no overflow: loadHeader checked bytes.size() >= hs)
         m_fail(what + ": binary block says " + std::to_string(n) + " bytes, only " + std::to_string(bytes.size() - hs) + " present");
-      return bytes.substr(hs, n);
+      return bytes.substr(hs, size_t(n));
     }
-    uint64_t nb = loadHeader(bytes, 0), bs = loadHeader(bytes, 1), last = loadHeader(bytes, 2);
-    if (nb > (1u << 30) || bs > (1u << 30)) m_fail(what + ": absurd compression header");
-    size_t pos = (3 + nb) * hs;
+    // Every size from the file is checked against the bytes present before
+    // anything is allocated, in arithmetic that cannot wrap.
+    const uint64_t nb = loadHeader(bytes, 0), bs = loadHeader(bytes, 1), last = loadHeader(bytes, 2);
+    if (nb > bytes.size() / hs) m_fail(what + ": compressed block count " + std::to_string(nb) + " beyond the data");
+    if (last > bs) m_fail(what + ": last block of " + std::to_string(last) + " bytes, larger than the block size " + std::to_string(bs));
+    size_t pos = size_t(3 + nb) * hs;
     if (pos > bytes.size()) m_fail(what + ": compressed header truncated");
+    // zlib expands at most 1032:1: a block's size cannot exceed that of its compressed bytes.
+    constexpr uint64_t kMaxRatio = 1032;
+    uint64_t total = 0;
+    {
+      size_t at = pos;
+      for (uint64_t i = 0; i < nb; ++i) {
+        const uint64_t cs = loadHeader(bytes, size_t(3 + i));
+        const uint64_t us = (i + 1 == nb && last) ? last : bs;
+        if (cs > bytes.size() - at) m_fail(what + ": compressed block " + std::to_string(i) + " truncated");
+        if (us > kMaxRatio * cs + 64)
+          m_fail(what + ": compressed block " + std::to_string(i) + " claims " + std::to_string(us) + " bytes from " +
+                 std::to_string(cs) + " compressed");
+        at += size_t(cs);
+        total += us;  // <= nb * 2^32 * ... bounded by the ratio check above: no wrap
+      }
+    }
     std::string out;
-    uint64_t total = nb == 0 ? 0 : (nb - 1) * bs + (last ? last : bs);
-    out.resize(total);
+    out.resize(size_t(total));
     size_t o = 0;
     for (uint64_t i = 0; i < nb; ++i) {
-      uint64_t cs = loadHeader(bytes, 3 + i);
-      uint64_t us = (i + 1 == nb && last) ? last : bs;
-      if (pos + cs > bytes.size()) m_fail(what + ": compressed block " + std::to_string(i) + " truncated");
+      const uint64_t cs = loadHeader(bytes, size_t(3 + i));
+      const uint64_t us = (i + 1 == nb && last) ? last : bs;
       uLongf dest = uLongf(us);
       int rc = uncompress(reinterpret_cast<Bytef*>(out.data() + o), &dest,
                           reinterpret_cast<const Bytef*>(bytes.data() + pos), uLong(cs));
       if (rc != Z_OK || dest != us)
         m_fail(what + ": corrupt zlib block " + std::to_string(i) + " (" + (rc == Z_OK ? "wrong size" : zError(rc)) + ")");
-      pos += cs;
-      o += us;
+      pos += size_t(cs);
+      o += size_t(us);
     }
     return out;
   }

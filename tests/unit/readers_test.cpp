@@ -197,6 +197,25 @@ TEST(Readers, VtuEncodings) {
   bad[pos] = bad[pos] == 'A' ? 'B' : 'A';
   bad[pos + 1] = bad[pos + 1] == 'A' ? 'B' : 'A';
   expectBad(writeFile("corrupt_zlib.vtu", bad), "zlib");
+  // Crafted zlib headers (block count, block size, last block, compressed
+  // size) for the connectivity: every size is checked against the bytes
+  // present, in arithmetic that cannot wrap (these once overflowed the
+  // output buffer or read past the input), before anything is allocated.
+  auto crafted = [&](uint64_t nb, uint64_t bs, uint64_t last, uint64_t cs) {
+    std::string bodies[5];
+    for (int i = 0; i < 5; ++i) bodies[i] = zb[i];
+    std::string head;
+    std::string z = zblock(arrays[1], head);
+    uint64_t h[4] = {nb, bs, last, cs};
+    bodies[1] = "format=\"binary\">" + b64(raw(h, sizeof h)) + b64(z);
+    return doc(" header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\"", bodies, "");
+  };
+  const uint64_t n = arrays[1].size(), big = ~uint64_t(0);
+  expectBad(writeFile("zlib_last.vtu", crafted(1, n, big, 20)), "larger than the block size");
+  expectBad(writeFile("zlib_wrap.vtu", crafted(1, uint64_t(1) << 63, uint64_t(1) << 63, 20)), "claims");
+  expectBad(writeFile("zlib_cs.vtu", crafted(1, n, n, big - 8)), "truncated");
+  expectBad(writeFile("zlib_count.vtu", crafted(uint64_t(1) << 40, n, n, 20)), "beyond the data");
+  expectBad(writeFile("zlib_ratio.vtu", crafted(1, uint64_t(1) << 34, uint64_t(1) << 34, 20)), "claims");
 }
 
 TEST(Readers, WrittenVtuReadsBack) {
