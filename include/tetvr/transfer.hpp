@@ -18,6 +18,11 @@ struct TransferFunction {
   std::array<double, 3> color(double s) const;
   double alpha(double s) const;
   double tau(double s) const { return alpha(s) / unitDistance; }
+  // The limits at s from below (below = true) or from above: at a step (two
+  // control points at the same s) each side takes its own value.
+  std::array<double, 3> colorLimit(double s, bool below) const;
+  double alphaLimit(double s, bool below) const;
+  double tauLimit(double s, bool below) const { return alphaLimit(s, below) / unitDistance; }
   // The range spanned by the control points.
   double rangeMin() const;
   double rangeMax() const;

@@ -12,22 +12,24 @@ PreIntegrator::PreIntegrator(const TransferFunction& tf) {
   for (auto& o : tf.opacity) m_breaks.push_back(o[0]);
   std::sort(m_breaks.begin(), m_breaks.end());
   m_breaks.erase(std::unique(m_breaks.begin(), m_breaks.end()), m_breaks.end());
-  auto make = [&](double s0, double s1) {
+  // An interval between control points: each end takes the TF's limit from
+  // inside the interval (at a step, the side's own value).
+  auto make = [&](double s0, double s1, bool startFromBelow, bool endFromBelow) {
     Interval iv{};
     iv.s0 = s0;
-    auto c0 = tf.color(s0), c1 = tf.color(s1);
+    auto c0 = tf.colorLimit(s0, startFromBelow), c1 = tf.colorLimit(s1, endFromBelow);
     double w = s1 > s0 ? 1.0 / (s1 - s0) : 0.0;
     for (int k = 0; k < 3; ++k) {
       iv.c[k] = c0[size_t(k)];
       iv.dc[k] = (c1[size_t(k)] - c0[size_t(k)]) * w;
     }
-    iv.t = tf.tau(s0);
-    iv.dt = (tf.tau(s1) - iv.t) * w;
+    iv.t = tf.tauLimit(s0, startFromBelow);
+    iv.dt = (tf.tauLimit(s1, endFromBelow) - iv.t) * w;
     return iv;
   };
-  m_intervals.push_back(make(m_breaks.front(), m_breaks.front()));  // s below the first point
-  for (size_t i = 0; i + 1 < m_breaks.size(); ++i) m_intervals.push_back(make(m_breaks[i], m_breaks[i + 1]));
-  m_intervals.push_back(make(m_breaks.back(), m_breaks.back()));  // above the last point
+  m_intervals.push_back(make(m_breaks.front(), m_breaks.front(), true, true));  // s below the first point
+  for (size_t i = 0; i + 1 < m_breaks.size(); ++i) m_intervals.push_back(make(m_breaks[i], m_breaks[i + 1], false, true));
+  m_intervals.push_back(make(m_breaks.back(), m_breaks.back(), false, false));  // above the last point
   // A uniform lookup for the interval of a scalar value.
   const int nbins = kBins;
   m_lo = m_breaks.front();

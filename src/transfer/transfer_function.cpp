@@ -32,10 +32,47 @@ std::array<double, N - 1> evalPiecewise(const std::vector<std::array<double, N>>
   return out;
 }
 
+// The limit of the piecewise-linear function at s from below (or above): at
+// a step (control points at the same s) the first (or last) of its points.
+template <size_t N>
+std::array<double, N - 1> limitPiecewise(const std::vector<std::array<double, N>>& pts, double s, bool below) {
+  std::array<double, N - 1> out{};
+  if (pts.empty()) return out;
+  auto at = [&](size_t j) {
+    for (size_t i = 1; i < N; ++i) out[i - 1] = pts[j][i];
+    return out;
+  };
+  auto key = [](const auto& p, double v) { return p[0] < v; };
+  if (below) {
+    // The first point at or after s, interpolated from the one before it (strictly before s).
+    auto it = std::lower_bound(pts.begin(), pts.end(), s, key);
+    if (it == pts.end()) return at(pts.size() - 1);
+    if (it == pts.begin() || (*it)[0] == s) return at(size_t(it - pts.begin()));  // exactly a point's value
+    const auto& a = *(it - 1);
+    const auto& b = *it;
+    const double t = (s - a[0]) / (b[0] - a[0]);
+    for (size_t i = 1; i < N; ++i) out[i - 1] = a[i] + t * (b[i] - a[i]);
+    return out;
+  }
+  // The last point at or before s, interpolated towards the one after it (strictly after s).
+  auto it = std::upper_bound(pts.begin(), pts.end(), s, [](double v, const auto& p) { return v < p[0]; });
+  if (it == pts.begin()) return at(0);
+  if (it == pts.end() || (*(it - 1))[0] == s) return at(size_t(it - pts.begin()) - 1);
+  const auto& a = *(it - 1);
+  const auto& b = *it;
+  const double t = (s - a[0]) / (b[0] - a[0]);
+  for (size_t i = 1; i < N; ++i) out[i - 1] = a[i] + t * (b[i] - a[i]);
+  return out;
+}
+
 }  // namespace
 
 std::array<double, 3> TransferFunction::color(double s) const { return evalPiecewise(colors, s); }
 double TransferFunction::alpha(double s) const { return evalPiecewise(opacity, s)[0]; }
+std::array<double, 3> TransferFunction::colorLimit(double s, bool below) const {
+  return limitPiecewise(colors, s, below);
+}
+double TransferFunction::alphaLimit(double s, bool below) const { return limitPiecewise(opacity, s, below)[0]; }
 
 double TransferFunction::rangeMin() const {
   double lo = 1e300;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <thread>
+#include <vector>
 
 namespace tetvr::test {
 
@@ -24,13 +25,32 @@ void integrateSegment(const TransferFunction& tf, double s0, double s1, double L
   for (auto& o : tf.opacity) taumax = std::max(taumax, o[1] / tf.unitDistance);
   int n = int(std::ceil(std::max({double(minSteps), taumax * L * 200.0, std::fabs(s1 - s0) / range * 2000.0})));
   n = std::min(n, 200000);
-  double h = L / n;
-  for (int k = 0; k < n; ++k) {
-    double s = s0 + (s1 - s0) * (k + 0.5) / n;
-    double a = 1.0 - std::exp(-tf.tau(s) * h);
-    auto c = tf.color(s);
-    for (int q = 0; q < 3; ++q) C[q] += T * c[size_t(q)] * a;
-    T *= 1.0 - a;
+  // The pieces between the TF's control points that the segment crosses:
+  // within each the colour and opacity are linear, so the midpoint samples
+  // never straddle a step (two control points at one s).
+  std::vector<double> cuts = {0.0, 1.0};
+  if (s1 != s0) {
+    auto cut = [&](double s) {
+      const double f = (s - s0) / (s1 - s0);
+      if (f > 0 && f < 1) cuts.push_back(f);
+    };
+    for (auto& c : tf.colors) cut(c[0]);
+    for (auto& o : tf.opacity) cut(o[0]);
+    std::sort(cuts.begin(), cuts.end());
+  }
+  for (size_t p = 0; p + 1 < cuts.size(); ++p) {
+    const double f0 = cuts[p], f1 = cuts[p + 1];
+    if (!(f1 > f0)) continue;
+    const int m = std::max(8, int(std::ceil(n * (f1 - f0))));
+    const double h = L * (f1 - f0) / m;
+    for (int k = 0; k < m; ++k) {
+      const double f = f0 + (f1 - f0) * (k + 0.5) / m;
+      const double s = s0 + (s1 - s0) * f;
+      const double a = 1.0 - std::exp(-tf.tau(s) * h);
+      auto c = tf.color(s);
+      for (int q = 0; q < 3; ++q) C[q] += T * c[size_t(q)] * a;
+      T *= 1.0 - a;
+    }
   }
 }
 

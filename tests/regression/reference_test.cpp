@@ -159,3 +159,50 @@ TEST_P(CellData, MatchesTheReference) {
   EXPECT_GT(diffImages(got, points).maxAbs, 1e-3);
 }
 INSTANTIATE_TEST_SUITE_P(Views, CellData, ::testing::Values("persp", "ortho", "inside"));
+
+// Step transfer functions: two control points at one scalar (a discrete
+// colour map, a hand-made opacity step), inside the range and at its ends.
+// Each side of a step takes its own value (the pre-integrator splits at the
+// step; the reference splits its samples there), within 1e-5.
+struct StepCase {
+  const char* name;
+  // Opacity and colour points over [0, 1] of the field's range.
+  std::vector<std::array<double, 2>> opacity;
+  std::vector<std::array<double, 4>> colors;
+};
+
+void PrintTo(const StepCase& c, std::ostream* os) { *os << c.name; }
+
+class StepTf : public ::testing::TestWithParam<StepCase> {};
+
+TEST_P(StepTf, MatchesTheReference) {
+  const StepCase& c = GetParam();
+  TetMesh m = generateWing(20000);
+  const Bounds b = m.bounds();
+  const double lo = m.scalarMin, w = m.scalarMax - m.scalarMin;
+  TransferFunction tf;
+  for (auto o : c.opacity) tf.opacity.push_back({lo + o[0] * w, o[1]});
+  for (auto k : c.colors) tf.colors.push_back({lo + k[0] * w, k[1], k[2], k[3]});
+  tf.unitDistance = b.diagonal() / 6.0;
+  for (const char* view : {"iso", "+x"}) {
+    const Camera cam = presetCamera(view, b, view[0] == '+');
+    Image got = renderWith(m, cam, tf, 72, 64);
+    Image want = test::referenceRender(m, cam, tf, 72, 64);
+    double cover = 0;
+    for (size_t i = 3; i < want.rgba.size(); i += 4) cover += want.rgba[i] > 0.01;
+    EXPECT_GT(cover, 0.02 * 72 * 64) << c.name << " " << view << ": the step should show";
+    auto d = test::expectImagesClose(got, want, std::string("step.") + c.name + "." + view, 1e-5, 0);
+    std::cout << "step " << c.name << " " << view << ": max " << d.maxAbs << ", PSNR " << d.psnr << " dB\n";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Steps, StepTf,
+    ::testing::Values(
+        StepCase{"opacity_inside", {{0, 0.05}, {0.5, 0.05}, {0.5, 0.8}, {1, 0.8}}, {{0, 0.2, 0.4, 0.9}, {1, 0.9, 0.8, 0.2}}},
+        StepCase{"colour_inside", {{0, 0.1}, {1, 0.7}}, {{0, 0.1, 0.2, 0.9}, {0.4, 0.1, 0.2, 0.9}, {0.4, 0.95, 0.3, 0.1}, {1, 0.9, 0.9, 0.1}}},
+        StepCase{"opacity_at_start", {{0, 0.0}, {0, 0.6}, {1, 0.6}}, {{0, 0.3, 0.6, 0.9}, {1, 0.9, 0.4, 0.1}}},
+        StepCase{"opacity_at_end", {{0, 0.3}, {1, 0.3}, {1, 0.0}}, {{0, 0.3, 0.6, 0.9}, {1, 0.9, 0.4, 0.1}}},
+        StepCase{"two_steps", {{0, 0.0}, {0.3, 0.0}, {0.3, 0.5}, {0.7, 0.5}, {0.7, 0.05}, {1, 0.05}},
+                 {{0, 1, 0, 0}, {0.3, 1, 0, 0}, {0.3, 0, 1, 0}, {0.7, 0, 1, 0}, {0.7, 0, 0, 1}, {1, 0, 0, 1}}}),
+    [](const auto& p) { return std::string(p.param.name); });
