@@ -85,6 +85,20 @@ add_test(NAME mpi.pvtu_series
                  ${PROJECT_SOURCE_DIR}/../shared/data ${CMAKE_CURRENT_BINARY_DIR}/output/pvtu)
 set_tests_properties(mpi.pvtu_series PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2
                      PASS_REGULAR_EXPRESSION "pvtu_check: all passed")
+# Failures end the job: a write error on rank 0 in the middle of a
+# multi-frame render ends every rank (exit 4); a rank killed mid-frame ends
+# the job within 10 s.
+add_test(NAME mpi.write_error.np3
+         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_cli> render
+                 ${PROJECT_SOURCE_DIR}/../shared/data/vtk_post_small/post.vtk --view +x,iso,+y --size 32x32 --no-table
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/output/no_such_folder/frame.png)
+set_tests_properties(mpi.write_error.np3 PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT "${TETVR_MPI_ENV}"
+                     PASS_REGULAR_EXPRESSION "frame_000.png: cannot write PNG")
+add_test(NAME mpi.killed_rank
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/killed_rank.sh $<TARGET_FILE:tetvr_cli> ${MPIEXEC_EXECUTABLE}
+                 ${PROJECT_SOURCE_DIR}/../shared/data/vtk_post_small/post.vtk)
+set_tests_properties(mpi.killed_rank PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2
+                     RUN_SERIAL TRUE PASS_REGULAR_EXPRESSION "killed_rank: passed")
 # Threads under mpiexec: the same image bit for bit for any thread count.
 add_test(NAME mpi.threads
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/threads_check.sh $<TARGET_FILE:tetvr_cli> ${MPIEXEC_EXECUTABLE}

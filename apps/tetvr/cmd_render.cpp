@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 
@@ -54,6 +55,27 @@ std::string flagMessage(std::string msg) {
   for (auto [lib, flag] : kFlags)
     if (msg.rfind(lib, 0) == 0) return flag + msg.substr(std::string(lib).size());
   return msg;
+}
+
+// Refuses outputs that would overwrite an input or each other (the same
+// file by any spelling of its path).
+void checkOutputs(const std::vector<std::pair<const char*, std::string>>& outputs, const std::vector<std::string>& inputs) {
+  namespace fs = std::filesystem;
+  auto canon = [](const std::string& p) {
+    std::error_code ec;
+    fs::path c = fs::weakly_canonical(fs::path(p), ec);
+    return ec ? fs::absolute(fs::path(p)).lexically_normal().string() : c.string();
+  };
+  std::vector<std::pair<const char*, std::string>> seen;
+  for (const auto& [flag, path] : outputs) {
+    if (path.empty()) continue;
+    const std::string c = canon(path);
+    for (const std::string& in : inputs)
+      if (canon(in) == c) throw InputError(std::string(flag) + " '" + path + "' is an input of this run: refusing to overwrite it");
+    for (const auto& [other, otherPath] : seen)
+      if (otherPath == c) throw InputError(std::string(flag) + " and " + other + " name the same file '" + path + "'");
+    seen.push_back({flag, c});
+  }
 }
 
 std::string frameName(const std::string& path, int frame, int frames) {
@@ -155,6 +177,14 @@ void addRender(CLI::App& app) {
     auto fields = splitList(o->field);
     if (fields.empty()) fields.push_back("");
     std::vector<std::string> steps = seriesFiles(o->meshes);
+    checkOutputs({{"--out", o->out}, {"--raw", o->raw}, {"--stats", o->stats}},
+                 [&] {
+                   std::vector<std::string> in = steps;
+                   for (const std::string& m : o->meshes) in.push_back(m);
+                   if (!o->tf.empty()) in.push_back(o->tf);
+                   if (!o->camera.empty()) in.push_back(o->camera);
+                   return in;
+                 }());
 
     ReadOptions rd;
     rd.tetrahedralize = TetrahedralizeOptions{fields[0], o->mergePoints, o->cellToPoint};
@@ -241,9 +271,12 @@ void addRender(CLI::App& app) {
           FrameStats st;
           Image img = renderer->render(cams[c], tf, &st);
           rec.addFrame(world, st, {{"camera", cams[c].toJson()}, {"step", s}, {"field", renderer->field()}});
-          if (root) {
+          // A write that fails on rank 0 ends every rank (none waits for the next frame).
+          rootOrFail(world, [&] {
             if (!o->out.empty()) writePng(frameName(o->out, frame, nFrames), img, tf.background);
             if (!o->raw.empty()) writeNpy(frameName(o->raw, frame, nFrames), img);
+          });
+          if (root) {
             if (tty)
               std::cerr << "\rtetvr: frame " << frame + 1 << "/" << nFrames << ", " << double(frame + 1) / rec.seconds()
                         << " frames/s   " << std::flush;
@@ -254,7 +287,7 @@ void addRender(CLI::App& app) {
     }
     if (tty) std::cerr << "\n";
     rec.addRanks(world);
-    if (root && !o->stats.empty()) {
+    if (!o->stats.empty()) rootOrFail(world, [&] {
       nlohmann::json info;
       info["mesh"] = steps[0];
       info["field"] = renderer->field();
@@ -269,7 +302,7 @@ void addRender(CLI::App& app) {
       info["transfer_function"] = tfs[0].toJson();
       if (steps.size() > 1) info["steps"] = stepJson;
       rec.write(o->stats, info);
-    }
+    });
     if (root) {
       if (o->table) std::cerr << rec.table();
       std::cerr << "tetvr: " << setup.totalCells << " cells on " << world.size() << " rank(s), " << nFrames

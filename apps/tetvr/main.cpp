@@ -52,10 +52,17 @@ int main(int argc, char** argv) {
     tetvr::cli::addSimulate(app);
     tetvr::cli::addPlot(app);
     tetvr::cli::addSplit(app);
+    // Exit codes (docs/cli.md): 0 success (and --help), 1 an internal error,
+    // 2 bad input or options, 3 out of memory, 4 an output or input that
+    // could not be written or read.
     try {
       app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-      code = rank == 0 ? app.exit(e) : e.get_exit_code();
+      const int rc = rank == 0 ? app.exit(e) : e.get_exit_code();
+      code = rc == 0 ? 0 : 2;
+    } catch (const tetvr::IoError& e) {
+      if (rank == 0) std::cerr << "tetvr: error: " << e.what() << "\n";
+      code = 4;
     } catch (const tetvr::InputError& e) {
       // Input errors are raised alike on every rank (settings) or shared by
       // the rank that met them (files): every rank exits cleanly, rank 0 says why.

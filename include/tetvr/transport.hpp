@@ -113,10 +113,11 @@ class SerialTransport final : public Transport {
 };
 
 // Runs `f` on rank 0 and shares its outcome: if it threw, every rank throws
-// an InputError with the same message (so all ranks stop together, none hangs).
+// the same kind of error (IoError, std::bad_alloc, else InputError) with the
+// same message (so all ranks stop together, none hangs).
 void rootOrFail(Transport& transport, const std::function<void()>& f);
-// Runs `f` on every rank; if it threw on any, every rank throws an InputError
-// with the first failing rank's message, naming that rank when P > 1.
+// Runs `f` on every rank; if it threw on any, every rank throws the same kind
+// of error with the first failing rank's message, naming that rank when P > 1.
 void allOrFail(Transport& transport, const std::function<void()>& f);
 
 }  // namespace tetvr

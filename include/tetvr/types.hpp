@@ -39,6 +39,13 @@ class InputError : public std::runtime_error {
   explicit InputError(const std::string& what) : std::runtime_error(what) {}
 };
 
+// A file that could not be written (or read) for a reason other than its
+// content: a full disk, no permission, a missing folder. The CLI exits 4.
+class IoError : public std::runtime_error {
+ public:
+  explicit IoError(const std::string& what) : std::runtime_error(what) {}
+};
+
 // A render stopped by its cancel flag (Renderer::setCancelFlag).
 class Cancelled : public std::runtime_error {
  public:

@@ -3,6 +3,7 @@
 #include "tetvr/transport.hpp"
 
 #include <chrono>
+#include <new>
 #include <cstring>
 #include <stdexcept>
 
@@ -42,18 +43,33 @@ bool Transport::any(bool flag) {
   return v > 0;
 }
 
+namespace {
+// An error shared with every rank keeps its kind: the first character of
+// the shared text says which (I input, O I/O, M memory).
+std::string kindOf(const std::exception& e, const std::string& what) {
+  if (dynamic_cast<const IoError*>(&e)) return "O" + what;
+  if (dynamic_cast<const std::bad_alloc*>(&e)) return "M" + what;
+  return "I" + what;
+}
+[[noreturn]] void rethrowShared(const std::string& shared, const std::string& prefix) {
+  const std::string msg = prefix + shared.substr(1);
+  if (shared[0] == 'O') throw IoError(msg);
+  if (shared[0] == 'M') throw std::bad_alloc();
+  throw InputError(msg);
+}
+}  // namespace
+
 void rootOrFail(Transport& t, const std::function<void()>& f) {
   std::string error;
   if (t.rank() == 0) {
     try {
       f();
     } catch (const std::exception& e) {
-      error = e.what();
-      if (error.empty()) error = "unknown error";
+      error = kindOf(e, *e.what() ? e.what() : "unknown error");
     }
   }
   error = t.broadcastString(error, 0);
-  if (!error.empty()) throw InputError(error);
+  if (!error.empty()) rethrowShared(error, "");
 }
 
 void allOrFail(Transport& t, const std::function<void()>& f) {
@@ -62,7 +78,7 @@ void allOrFail(Transport& t, const std::function<void()>& f) {
   try {
     f();
   } catch (const std::exception& e) {
-    error = e.what();
+    error = kindOf(e, *e.what() ? e.what() : "unknown error");
     failed = true;
   }
   const int P = t.size();
@@ -70,10 +86,9 @@ void allOrFail(Transport& t, const std::function<void()>& f) {
   t.allreduceMin(std::span<double>(&first, 1));
   if (first >= P) return;
   const int who = int(first);
-  std::string msg = t.broadcastString(error.empty() ? "unknown error" : error, who);
+  std::string shared = t.broadcastString(error, who);
   const std::string prefix = "rank " + std::to_string(who) + ": ";
-  if (P > 1 && msg.rfind(prefix, 0) != 0) msg = prefix + msg;
-  throw InputError(msg);
+  rethrowShared(shared, P > 1 && shared.compare(1, prefix.size(), prefix) != 0 ? prefix : "");
 }
 
 // --- SerialTransport ----------------------------------------------------------

@@ -2,33 +2,48 @@
 #include <png.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <memory>
 
+#include "io/output_file.hpp"
 #include "tetvr/image.hpp"
 #include "tetvr/types.hpp"
 
 namespace tetvr {
 
-void writePngRgb(const std::string& path, int w, int h, const std::vector<unsigned char>& rgb) {
-  std::unique_ptr<FILE, int (*)(FILE*)> fp(std::fopen(path.c_str(), "wb"), &std::fclose);
-  if (!fp) throw InputError(path + ": cannot write PNG");
+namespace {
+std::string reason() { return errno ? std::string(" (") + std::strerror(errno) + ")" : std::string(); }
+
+void writePngFile(const std::string& path, const std::string& shown, int w, int h, const std::vector<unsigned char>& rgb) {
+  errno = 0;
+  FILE* fp = std::fopen(path.c_str(), "wb");
+  if (!fp) throw IoError(shown + ": cannot write PNG" + reason());
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   png_infop info = png_create_info_struct(png);
   if (!png || !info || setjmp(png_jmpbuf(png))) {
     png_destroy_write_struct(&png, &info);
-    throw InputError(path + ": PNG write failed");
+    std::fclose(fp);
+    throw IoError(shown + ": PNG write failed" + reason());
   }
-  png_init_io(png, fp.get());
+  png_init_io(png, fp);
   png_set_IHDR(png, info, png_uint_32(w), png_uint_32(h), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
   for (int y = 0; y < h; ++y) png_write_row(png, const_cast<png_bytep>(rgb.data() + size_t(y) * size_t(w) * 3));
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
+  // A full disk shows only when the buffered bytes go out.
+  const bool bad = std::fflush(fp) != 0 || std::ferror(fp);
+  if (std::fclose(fp) != 0 || bad) throw IoError(shown + ": PNG write failed" + reason());
+}
+}  // namespace
+
+void writePngRgb(const std::string& path, int w, int h, const std::vector<unsigned char>& rgb) {
+  io::writeAtomically(path, [&](const std::string& target) { writePngFile(target, path, w, h, rgb); });
 }
 
 void writePng(const std::string& path, const Image& img, const std::array<double, 3>& bg) {
@@ -44,8 +59,10 @@ void writePng(const std::string& path, const Image& img, const std::array<double
 }
 
 void writeNpy(const std::string& path, const Image& img) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw InputError(path + ": cannot write NPY");
+  io::writeAtomically(path, [&](const std::string& target) {
+  errno = 0;
+  std::ofstream out(target, std::ios::binary);
+  if (!out) throw IoError(path + ": cannot write NPY" + reason());
   std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(img.height) + ", " +
                        std::to_string(img.width) + ", 4), }";
   size_t total = 10 + header.size() + 1;
@@ -56,7 +73,10 @@ void writeNpy(const std::string& path, const Image& img) {
   out.write(reinterpret_cast<const char*>(&hl), 2);
   out << header;
   out.write(reinterpret_cast<const char*>(img.rgba.data()), std::streamsize(img.rgba.size() * 4));
-  if (!out) throw InputError(path + ": NPY write failed");
+  out.flush();
+  out.close();
+  if (!out) throw IoError(path + ": NPY write failed" + reason());
+  });
 }
 
 Image readNpy(const std::string& path) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <fstream>
 
+#include "io/output_file.hpp"
 #include "stats/frame_report.hpp"
 #include "tetvr/stats.hpp"
 #include "tetvr/types.hpp"
@@ -71,11 +72,15 @@ nlohmann::json StatsRecorder::json(const nlohmann::json& info) const {
 }
 
 void StatsRecorder::write(const std::string& path, const nlohmann::json& info) const {
-  std::ofstream out(path);
-  if (!out) throw InputError(path + ": cannot write stats");
-  out << json(info).dump(2) << "\n";
-  out.flush();
-  if (!out) throw InputError(path + ": cannot write stats (write failed)");
+  const std::string text = json(info).dump(2) + "\n";
+  io::writeAtomically(path, [&](const std::string& target) {
+    std::ofstream out(target);
+    if (!out) throw IoError(path + ": cannot write stats");
+    out << text;
+    out.flush();
+    out.close();
+    if (!out) throw IoError(path + ": cannot write stats (write failed)");
+  });
 }
 
 std::string StatsRecorder::table() const { return stats::breakdownTable(m_frames); }

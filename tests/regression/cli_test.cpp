@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "tetvr/image.hpp"
@@ -25,6 +27,11 @@ Run run(const std::string& args) {
   std::stringstream ss;
   ss << in.rdbuf();
   return {WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st), ss.str()};
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
 }
 
 std::string write(const std::string& name, const std::string& text) {
@@ -92,4 +99,46 @@ TEST(Cli, BadInputFailsCleanly) {
   }
   auto r = run("render " + ok + " --size 16x16 --out ''");
   EXPECT_EQ(r.code, 0) << r.out;
+}
+
+// The exit codes of docs/cli.md: 0 success and --help, 2 bad input or
+// options, 4 an output that cannot be written; outputs never overwrite an
+// input or each other, and a failed write leaves no file (nor a temporary).
+TEST(Cli, ExitCodesAndSafeOutputs) {
+  const std::string mesh = tetvr::test::dataPath("vtk_post_small/post.vtk");
+  const std::string base = " --size 16x16 --no-table ";
+  EXPECT_EQ(run("render --help").code, 0);
+  ::Run r = run("render " + mesh + " --bogus-flag");
+  EXPECT_EQ(r.code, 2) << r.out;
+  r = run("render " + tetvr::test::outputPath("no_such_mesh.vtk") + base + "--out ''");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("no_such_mesh.vtk"), std::string::npos) << r.out;
+  r = run("render " + mesh + base + "--out /dev/full");
+  EXPECT_EQ(r.code, 4) << r.out;
+  EXPECT_NE(r.out.find("/dev/full"), std::string::npos) << r.out;
+  r = run("render " + mesh + base + "--out '' --stats /dev/full");
+  EXPECT_EQ(r.code, 4) << r.out;
+  const std::string missing = tetvr::test::outputPath("no_such_folder") + "/x.png";
+  r = run("render " + mesh + base + "--out " + missing);
+  EXPECT_EQ(r.code, 4) << r.out;
+  EXPECT_NE(r.out.find("x.png: cannot write"), std::string::npos) << r.out;
+  // An output equal to an input (by another spelling) is refused; the input is untouched.
+  const std::string copy = write("safe_input.vtk", slurp(mesh));
+  const std::string before = slurp(copy);
+  const std::string dir = copy.substr(0, copy.rfind('/'));
+  r = run("render " + copy + base + "--out " + dir + "/./safe_input.vtk");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("is an input of this run"), std::string::npos) << r.out;
+  EXPECT_EQ(slurp(copy), before);
+  // Two outputs on one path.
+  const std::string same = tetvr::test::outputPath("same_output.npy");
+  r = run("render " + mesh + base + "--out " + same + " --raw " + same);
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("name the same file"), std::string::npos) << r.out;
+  // A good run writes its file whole, by rename: no temporary is left beside it.
+  const std::string png = tetvr::test::outputPath("safe_out.png");
+  EXPECT_EQ(run("render " + mesh + base + "--out " + png).code, 0);
+  EXPECT_TRUE(std::ifstream(png).good());
+  for (const auto& e : std::filesystem::directory_iterator(png.substr(0, png.rfind('/'))))
+    EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << e.path();
 }
