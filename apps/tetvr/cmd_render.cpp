@@ -228,13 +228,14 @@ void addRender(CLI::App& app) {
     }
     for (auto& c : cams)
       if (o->zoom != 1.0) c.zoom(o->zoom);
-    if (o->orbit > 0) {
-      Camera start = cams.front();
-      cams.clear();
-      for (int f = 0; f < o->orbit; ++f) cams.push_back(orbit(start, 2 * M_PI * f / o->orbit));
-    }
-
-    const int nFrames = int(steps.size() * fields.size() * cams.size());
+    // An orbit's cameras are made as the frames come (not a billion up front).
+    const size_t nCams = o->orbit > 0 ? size_t(o->orbit) : cams.size();
+    auto cameraAt = [&, start = cams.front()](size_t c) {
+      return o->orbit > 0 ? orbit(start, 2 * M_PI * double(c) / o->orbit) : cams[c];
+    };
+    const uint64_t frames64 = uint64_t(steps.size()) * fields.size() * nCams;
+    if (frames64 > uint64_t(1e9)) throw InputError(std::to_string(frames64) + " frames: more than 10^9 (--orbit, --view, --field, steps)");
+    const int nFrames = int(frames64);
     StatsRecorder rec;
     nlohmann::json stepJson = nlohmann::json::array();
     std::vector<TransferFunction> tfs(fields.size());
@@ -267,10 +268,11 @@ void addRender(CLI::App& app) {
         // One TF per field, from the first step (frames comparable over time).
         if (s == 0) tfs[fi] = tfFor(renderer->scalarMin(), renderer->scalarMax());
         const TransferFunction& tf = tfs[fi];
-        for (size_t c = 0; c < cams.size(); ++c, ++frame) {
+        for (size_t c = 0; c < nCams; ++c, ++frame) {
+          const Camera cam = cameraAt(c);
           FrameStats st;
-          Image img = renderer->render(cams[c], tf, &st);
-          rec.addFrame(world, st, {{"camera", cams[c].toJson()}, {"step", s}, {"field", renderer->field()}});
+          Image img = renderer->render(cam, tf, &st);
+          rec.addFrame(world, st, {{"camera", cam.toJson()}, {"step", s}, {"field", renderer->field()}});
           // A write that fails on rank 0 ends every rank (none waits for the next frame).
           rootOrFail(world, [&] {
             if (!o->out.empty()) writePng(frameName(o->out, frame, nFrames), img, tf.background);

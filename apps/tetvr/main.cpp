@@ -60,6 +60,9 @@ int main(int argc, char** argv) {
     } catch (const CLI::ParseError& e) {
       const int rc = rank == 0 ? app.exit(e) : e.get_exit_code();
       code = rc == 0 ? 0 : 2;
+    } catch (const tetvr::MemoryError& e) {
+      if (rank == 0) std::cerr << "tetvr: error: " << e.what() << "\n";
+      code = 3;
     } catch (const tetvr::IoError& e) {
       if (rank == 0) std::cerr << "tetvr: error: " << e.what() << "\n";
       code = 4;

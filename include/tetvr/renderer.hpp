@@ -59,6 +59,14 @@ struct RenderOptions {
   int bandRowsFor(int threads) const;
 };
 
+// What a rank's image-sized buffers take for a frame at `ranks` ranks and
+// `threads` threads (segment stores, composited pixels and, on rank 0, the
+// gathered image): the renderer refuses a size whose estimate exceeds the
+// memory available (MemoryError, with the estimate) before allocating.
+size_t estimateImageBytes(const RenderOptions& options, int ranks, int threads, bool root);
+// The memory available to this process (Linux MemAvailable), 0 if unknown.
+size_t availableMemoryBytes();
+
 // The threads a renderer uses by default: $TETVR_THREADS if set (an
 // InputError if it is not a count in [1, 1024]), else the CPUs this process
 // may run on (its affinity mask, so `taskset` and `mpiexec --bind-to` are

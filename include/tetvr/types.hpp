@@ -46,6 +46,13 @@ class IoError : public std::runtime_error {
   explicit IoError(const std::string& what) : std::runtime_error(what) {}
 };
 
+// Not enough memory: an allocation failed, or an estimate up front says a
+// render cannot fit (the message gives the estimate). The CLI exits 3.
+class MemoryError : public std::runtime_error {
+ public:
+  explicit MemoryError(const std::string& what) : std::runtime_error(what) {}
+};
+
 // A render stopped by its cancel flag (Renderer::setCancelFlag).
 class Cancelled : public std::runtime_error {
  public:

@@ -272,6 +272,10 @@ NB_MODULE(_tetvr, m) {
       PyErr_SetString(isFileError(e.what()) ? PyExc_OSError : PyExc_ValueError, e.what());
     } catch (const Cancelled& e) {
       PyErr_SetString(PyExc_KeyboardInterrupt, e.what());
+    } catch (const IoError& e) {
+      PyErr_SetString(PyExc_OSError, e.what());
+    } catch (const MemoryError& e) {
+      PyErr_SetString(PyExc_MemoryError, e.what());
     }
   });
   m.attr("version") = TETVR_VERSION;

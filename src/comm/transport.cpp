@@ -48,13 +48,14 @@ namespace {
 // the shared text says which (I input, O I/O, M memory).
 std::string kindOf(const std::exception& e, const std::string& what) {
   if (dynamic_cast<const IoError*>(&e)) return "O" + what;
-  if (dynamic_cast<const std::bad_alloc*>(&e)) return "M" + what;
+  if (dynamic_cast<const std::bad_alloc*>(&e)) return "Mout of memory";
+  if (dynamic_cast<const MemoryError*>(&e)) return "M" + what;
   return "I" + what;
 }
 [[noreturn]] void rethrowShared(const std::string& shared, const std::string& prefix) {
   const std::string msg = prefix + shared.substr(1);
   if (shared[0] == 'O') throw IoError(msg);
-  if (shared[0] == 'M') throw std::bad_alloc();
+  if (shared[0] == 'M') throw MemoryError(msg);
   throw InputError(msg);
 }
 }  // namespace

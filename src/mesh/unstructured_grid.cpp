@@ -1,5 +1,10 @@
 // Validation of what a reader produced, and reader dispatch by extension.
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cstring>
 #include <cmath>
+#include <cstdio>
 
 #include "tetvr/mesh.hpp"
 
@@ -40,9 +45,16 @@ void UnstructuredGrid::validate() const {
     fail("cell count mismatch: " + std::to_string(types.size()) + " cell types for " +
          std::to_string(offsets.size() - 1) + " cells");
   size_t np = pointCount();
-  for (size_t i = 0; i < points.size(); ++i)
+  for (size_t i = 0; i < points.size(); ++i) {
     if (!std::isfinite(points[i]))
       fail("point " + std::to_string(i / 3) + " has a non-finite coordinate (" + std::to_string(points[i]) + ")");
+    if (std::fabs(points[i]) > 3.4028234663852886e38)  // stored in float by the renderer
+      {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%g", points[i]);
+      fail("point " + std::to_string(i / 3) + " has a coordinate beyond float range (" + buf + ")");
+    }
+  }
   for (size_t c = 0; c < types.size(); ++c) {
     if (offsets[c] < 0 || offsets[c + 1] < offsets[c] || size_t(offsets[c + 1]) > connectivity.size())
       fail("cell " + std::to_string(c) + " has bad connectivity offsets");
@@ -63,6 +75,12 @@ void UnstructuredGrid::validate() const {
 }
 
 UnstructuredGrid readMesh(const std::string& path) {
+  // What the path is, before its name is trusted: a folder, a FIFO or a
+  // device is not a mesh file (a FIFO would block a reader forever).
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) throw InputError(path + ": cannot open (" + std::strerror(errno) + ")");
+  if (S_ISDIR(st.st_mode)) throw InputError(path + ": is a directory, not a mesh file");
+  if (!S_ISREG(st.st_mode)) throw InputError(path + ": not a regular file (a device or a FIFO), not a mesh file");
   auto ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.'));
   for (auto& c : ext) c = char(std::tolower(c));
   if (ext == ".vtk") return readVtkLegacy(path);

@@ -52,6 +52,37 @@ int defaultThreadCount() {
   return int(std::max(1u, std::thread::hardware_concurrency()));
 }
 
+size_t estimateImageBytes(const RenderOptions& o, int ranks, int threads, bool root) {
+  const double pixels = double(o.width) * double(o.height);
+  const double owned = pixels / std::max(1, ranks);
+  // Per owned pixel: a store head (16 bytes) in each thread's store (its
+  // share of the pixels), a first run block (4 runs of 24 bytes), the
+  // composited RGBA (16); on rank 0 the gathered pixels and the image (32).
+  double bytes = owned * (16.0 + 96.0 + 16.0) + (root ? pixels * 32.0 : 0.0);
+  (void)threads;  // the threads split the pixels: their stores together hold each pixel once
+  return size_t(bytes);
+}
+
+size_t availableMemoryBytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  size_t kb = 0;
+  std::string unit;
+  while (in >> key >> kb >> unit)
+    if (key == "MemAvailable:") return kb * 1024;
+  return 0;
+}
+
+namespace {
+void checkImageMemory(const RenderOptions& o, int ranks, int threads, bool root) {
+  const size_t need = estimateImageBytes(o, ranks, threads, root), have = availableMemoryBytes();
+  if (have && need > have)
+    throw MemoryError("image " + std::to_string(o.width) + "x" + std::to_string(o.height) + " needs about " +
+                      std::to_string(need >> 20) + " MiB per rank (estimate), " + std::to_string(have >> 20) +
+                      " MiB are available");
+}
+}  // namespace
+
 struct Renderer::Impl : render::RendererState {};
 
 namespace render {
@@ -78,6 +109,7 @@ void RendererState::build(const MeshPart& p, const RenderOptions& o, Transport* 
   tree = partition::buildKdTree(mesh, options.regions, *t, a.cellIds);
   for (auto& r : tree.regions) bounds.extend(r.cellBounds);
   startThreads();
+  allOrFail(*t, [&] { checkImageMemory(options, t->size(), setup.threads, t->rank() == 0); });
   setup.seconds = t->wtime() - t0;
 }
 
@@ -170,6 +202,7 @@ void Renderer::setImageSize(int width, int height) {
   o.width = width, o.height = height;
   o.validate();
   if (width == m.options.width && height == m.options.height) return;
+  checkImageMemory(o, m.t->size(), m.setup.threads, m.t->rank() == 0);
   m.options = o;
   m.dropImageBuffers();  // sized for the owned pixels: made anew at the next frame
   if (m.setup.threads > 1) m.setup.bandRows = o.bandRowsFor(m.setup.threads);

@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -118,16 +119,28 @@ TransferFunction parseTransferFunction(const std::string& text, const std::strin
     if (!std::isfinite(d)) fail(what + " is not finite");
     return d;
   };
+  // Scalar positions: the field is stored in float, so a position beyond
+  // float range could never be met (and spans of 1e308 overflow).
+  auto position = [&](const nlohmann::json& v, const std::string& what) {
+    const double d = number(v, what);
+    if (std::fabs(d) > 3.4028234663852886e38)
+      {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%g", d);
+      fail(what + " " + buf + " is beyond the float range of a field");
+    }
+    return d;
+  };
   if (j.contains("colors")) {
     for (auto& p : j["colors"]) {
       if (!p.is_array() || p.size() != 4) fail("each entry of \"colors\" must be [s, r, g, b]");
-      tf.colors.push_back({number(p[0], "colors s"), number(p[1], "r"), number(p[2], "g"), number(p[3], "b")});
+      tf.colors.push_back({position(p[0], "colors s"), number(p[1], "r"), number(p[2], "g"), number(p[3], "b")});
     }
   } else if (j.contains("RGBPoints")) {
     auto& p = j["RGBPoints"];
     if (!p.is_array() || p.size() % 4 || p.empty()) fail("\"RGBPoints\" must hold 4 numbers per point");
     for (size_t i = 0; i < p.size(); i += 4)
-      tf.colors.push_back({number(p[i], "RGBPoints"), number(p[i + 1], "RGBPoints"), number(p[i + 2], "RGBPoints"),
+      tf.colors.push_back({position(p[i], "RGBPoints"), number(p[i + 1], "RGBPoints"), number(p[i + 2], "RGBPoints"),
                            number(p[i + 3], "RGBPoints")});
     if (j.contains("ColorSpace") && j["ColorSpace"] != "RGB")
       std::cerr << "tetvr: note: " << source << ": colour space '" << j["ColorSpace"].get<std::string>()
@@ -136,14 +149,14 @@ TransferFunction parseTransferFunction(const std::string& text, const std::strin
   if (j.contains("opacity")) {
     for (auto& p : j["opacity"]) {
       if (!p.is_array() || p.size() != 2) fail("each entry of \"opacity\" must be [s, a]");
-      tf.opacity.push_back({number(p[0], "opacity s"), number(p[1], "opacity a")});
+      tf.opacity.push_back({position(p[0], "opacity s"), number(p[1], "opacity a")});
     }
   } else if (j.contains("Points")) {
     auto& p = j["Points"];
     if (!p.is_array() || p.size() % 4 || p.empty()) fail("\"Points\" must hold 4 numbers per point (x, a, midpoint, sharpness)");
     bool warned = false;
     for (size_t i = 0; i < p.size(); i += 4) {
-      tf.opacity.push_back({number(p[i], "Points"), number(p[i + 1], "Points")});
+      tf.opacity.push_back({position(p[i], "Points"), number(p[i + 1], "Points")});
       if (!warned && (number(p[i + 2], "Points") != 0.5 || number(p[i + 3], "Points") != 0.0)) {
         std::cerr << "tetvr: note: " << source << ": opacity midpoint/sharpness are ignored (piecewise linear)\n";
         warned = true;

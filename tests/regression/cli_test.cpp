@@ -142,3 +142,35 @@ TEST(Cli, ExitCodesAndSafeOutputs) {
   for (const auto& e : std::filesystem::directory_iterator(png.substr(0, png.rfind('/'))))
     EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << e.path();
 }
+
+// Values beyond float range, paths that are not mesh files, sizes beyond memory.
+TEST(Cli, HostileInputsGetClearErrors) {
+  const std::string tet = "POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\nCELLS 1 5\n4 0 1 2 3\nCELL_TYPES 1\n10\n";
+  const std::string head = "# vtk DataFile Version 3.0\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n";
+  auto expect = [](const ::Run& r, int code, const std::string& what) {
+    EXPECT_EQ(r.code, code) << r.out;
+    EXPECT_NE(r.out.find(what), std::string::npos) << "expected '" << what << "' in: " << r.out;
+  };
+  std::string bigPoint = tet;
+  bigPoint.replace(bigPoint.find("1 0 0"), 1, "1e39");
+  expect(run("render " + write("big_point.vtk", head + bigPoint) + " --out ''"), 2, "beyond float range (1e+39)");
+  expect(run("render " + write("big_value.vtk", head + tet + "POINT_DATA 4\nSCALARS s double 1\nLOOKUP_TABLE default\n0 1 2 1e39\n") +
+             " --out ''"),
+         2, "out-of-range scalar");
+  const std::string post = tetvr::test::dataPath("vtk_post_small/post.vtk");
+  expect(run("render " + post + " --out '' --tf " +
+             write("big_tf.json", R"({"colors": [[0, 1, 1, 1], [1e308, 1, 0, 0]], "opacity": [[0, 0], [1, 1]]})")),
+         2, "beyond the float range");
+  const std::string dir = tetvr::test::outputPath("a_folder.vtk");
+  std::filesystem::create_directories(dir);
+  expect(run("render " + dir + " --out ''"), 2, "is a directory");
+  expect(run("render /dev/zero --out ''"), 2, "not a regular file");
+  // A size whose image buffers exceed the machine's memory fails up front with the estimate.
+  std::ifstream mi("/proc/meminfo");
+  std::string k;
+  size_t kb = 0, avail = 0;
+  std::string unit;
+  while (mi >> k >> kb >> unit)
+    if (k == "MemAvailable:") avail = kb * 1024;
+  if (avail && avail < (size_t(150) << 30)) expect(run("render " + post + " --size 32768x32768 --out ''"), 3, "(estimate)");
+}
