@@ -4,6 +4,7 @@ project(tetvr VERSION 0.1.0 LANGUAGES CXX)
 option(TETVR_BUILD_TESTS "Build the tests" ON)
 option(TETVR_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
 option(TETVR_TSAN "Build with ThreadSanitizer" OFF)
+option(TETVR_FUZZ "Build the libFuzzer harnesses (clang; ASan + UBSan on everything)" OFF)
 # The scan converter takes four pixels at a time in AVX lanes where the CPU it
 # is built for has AVX2, two (SSE2) otherwise. OFF for binaries that must run
 # on other CPUs than the one building them.
@@ -43,6 +44,10 @@ endif()
 find_package(pugixml REQUIRED)
 
 add_subdirectory(src)
+if(TETVR_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
 # `pip install .` (scikit-build-core sets SKBUILD): the library and the Python
 # extension only; the wheel holds the package, not the C++ install.
 if(SKBUILD)

@@ -5,7 +5,7 @@ JOBS ?= $(shell nproc)
 export OMPI_ALLOW_RUN_AS_ROOT=1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 
-.PHONY: all deps configure build demo test test-asan test-tsan bench clean format
+.PHONY: all deps configure build demo test test-asan test-tsan fuzz-smoke fuzz bench clean format
 
 all: build
 
@@ -44,8 +44,16 @@ test-tsan: deps
 	cd build-tsan && TSAN_OPTIONS=halt_on_error=1 ./tests/tetvr_unit_tests \
 	  --gtest_filter='*Threads*:*ThreadOptions*:*LocalTransport*:*SegmentExchange*:*Decomposition*:*OrderedMerge*'
 
+# libFuzzer on every reader and parser (clang, ASan + UBSan): a short run of
+# each (CI), or the long one (FUZZ_SECONDS per target).
+fuzz-smoke: build
+	SECONDS_PER_TARGET=15 ./scripts/fuzz.sh
+FUZZ_SECONDS ?= 1800
+fuzz: build
+	SECONDS_PER_TARGET=$(FUZZ_SECONDS) ./scripts/fuzz.sh
+
 bench: build
 	./bench/run_bench.sh
 
 clean:
-	rm -rf $(BUILD) build-asan build-tsan
+	rm -rf $(BUILD) build-asan build-tsan build-fuzz

@@ -80,8 +80,12 @@ void writeNpy(const std::string& path, const Image& img) {
 }
 
 Image readNpy(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw InputError(path + ": cannot open NPY file");
+  // Every size in the header is checked against the bytes the file holds
+  // before anything is allocated.
+  const uint64_t fileSize = uint64_t(std::max<std::streamoff>(0, in.tellg()));
+  in.seekg(0);
   char magic[8];
   in.read(magic, 8);
   if (!in || std::memcmp(magic, "\x93NUMPY", 6) != 0) throw InputError(path + ": not an NPY file");
@@ -93,6 +97,7 @@ Image readNpy(const std::string& path) {
   } else {
     in.read(reinterpret_cast<char*>(&hl), 4);
   }
+  if (hl > fileSize) throw InputError(path + ": NPY header of " + std::to_string(hl) + " bytes in a file of " + std::to_string(fileSize));
   std::string header(hl, '\0');
   in.read(header.data(), hl);
   if (!in) throw InputError(path + ": truncated NPY header");
@@ -108,11 +113,16 @@ Image readNpy(const std::string& path) {
     if (p >= s.size()) break;
     size_t q = p;
     while (q < s.size() && std::isdigit((unsigned char)s[q])) ++q;
+    if (q - p > 9) throw InputError(path + ": NPY shape too large");
     dims.push_back(std::stol(s.substr(p, q - p)));
     p = q;
   }
   if (dims.size() != 3 || dims[2] != 4 || dims[0] <= 0 || dims[1] <= 0 || dims[0] > 65536 || dims[1] > 65536)
     throw InputError(path + ": NPY shape must be (H, W, 4)");
+  const uint64_t bytes = uint64_t(dims[0]) * uint64_t(dims[1]) * 16, at = uint64_t(in.tellg());
+  if (bytes > fileSize - std::min(fileSize, at))
+    throw InputError(path + ": NPY shape (" + std::to_string(dims[0]) + ", " + std::to_string(dims[1]) +
+                     ", 4) needs " + std::to_string(bytes) + " bytes, the file holds " + std::to_string(fileSize - std::min(fileSize, at)));
   Image img{int(dims[1]), int(dims[0])};
   in.read(reinterpret_cast<char*>(img.rgba.data()), std::streamsize(img.rgba.size() * 4));
   if (!in) throw InputError(path + ": NPY data truncated");

@@ -82,8 +82,10 @@ class LegacyParser {
           auto ct = std::string(m_in.requireToken("connectivity type"));
           auto conn = readArray(size_t(b), ct, "CONNECTIVITY");
           if (a < 1) m_in.fail("OFFSETS must have at least one entry");
-          g.offsets.assign(off.begin(), off.end());
-          g.connectivity.assign(conn.begin(), conn.end());
+          g.offsets.clear();
+          for (double v : off) g.offsets.push_back(index(v, "OFFSETS"));
+          g.connectivity.clear();
+          for (double v : conn) g.connectivity.push_back(index(v, "CONNECTIVITY"));
         } else {
           m_in.seek(save);
           auto list = readArray(size_t(b), "int", "CELLS");
@@ -92,10 +94,10 @@ class LegacyParser {
           size_t p = 0;
           for (int64_t c = 0; c < a; ++c) {
             if (p >= list.size()) m_in.fail("CELLS list is shorter than its " + std::to_string(a) + " cells");
-            int64_t k = int64_t(list[p++]);
+            int64_t k = index(list[p++], "CELLS point count");
             if (k < 0 || p + size_t(k) > list.size())
               m_in.fail("CELLS entry " + std::to_string(c) + " has a bad point count " + std::to_string(k));
-            for (int64_t j = 0; j < k; ++j) g.connectivity.push_back(int64_t(list[p++]));
+            for (int64_t j = 0; j < k; ++j) g.connectivity.push_back(index(list[p++], "CELLS point index"));
             g.offsets.push_back(int64_t(g.connectivity.size()));
           }
           if (p != list.size()) m_in.fail("CELLS list size " + std::to_string(b) + " does not match its cells");
@@ -181,6 +183,13 @@ class LegacyParser {
     while (!s.empty() && std::isspace((unsigned char)s.front())) s.remove_prefix(1);
     while (!s.empty() && std::isspace((unsigned char)s.back())) s.remove_suffix(1);
     return s;
+  }
+  // An index or count read as a number: integral and within range (a
+  // fractional or huge value is an error, not a silent truncation).
+  int64_t index(double v, const char* what) {
+    if (!(v == std::floor(v)) || std::fabs(v) > 9007199254740992.0)
+      m_in.fail(std::string(what) + " " + std::to_string(v) + " is not an integer index");
+    return int64_t(v);
   }
   int64_t count(const char* what) {
     int64_t n = m_in.integer(what);

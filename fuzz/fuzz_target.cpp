@@ -1,0 +1,77 @@
+// libFuzzer harnesses for every reader and parser (docs/testing: `make
+// fuzz-smoke`, `make fuzz`). One source, one executable per target
+// (TETVR_FUZZ_TARGET): the bytes are written to a file with the reader's
+// extension (the readers take paths) or parsed as text. Input errors
+// (InputError, IoError, MemoryError) are the expected outcome of bad bytes;
+// anything else (a crash, a sanitizer report, another exception) is a finding.
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+#include "tetvr/camera.hpp"
+#include "tetvr/image.hpp"
+#include "tetvr/mesh.hpp"
+#include "tetvr/transfer.hpp"
+#include "tetvr/types.hpp"
+
+namespace {
+
+std::string scratch(const char* ext) {
+  static const std::string dir = [] {
+    const char* d = std::getenv("TMPDIR");
+    return std::string(d && *d ? d : "/tmp");
+  }();
+  return dir + "/tetvr_fuzz_" + std::to_string(::getpid()) + ext;
+}
+
+std::string toFile(const uint8_t* data, size_t size, const char* ext) {
+  const std::string path = scratch(ext);
+  FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) std::abort();
+  if (size) std::fwrite(data, 1, size, f);
+  std::fclose(f);
+  return path;
+}
+
+using namespace tetvr;
+
+void run(const uint8_t* data, size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  const std::string target = TETVR_FUZZ_TARGET;
+  if (target == "vtk") {
+    auto g = readVtkLegacy(toFile(data, size, ".vtk"));
+    tetrahedralize(g, {});
+  } else if (target == "vtu") {
+    auto g = readVtu(toFile(data, size, ".vtu"));
+    tetrahedralize(g, {});
+  } else if (target == "off") {
+    auto g = readOff(toFile(data, size, ".off"));
+    tetrahedralize(g, {});
+  } else if (target == "pvtu") {
+    readPvtuIndex(toFile(data, size, ".pvtu"));
+  } else if (target == "pvd") {
+    readPvdFiles(toFile(data, size, ".pvd"));
+  } else if (target == "camera") {
+    parseCamera(text, "camera.json");
+  } else if (target == "tf") {
+    parseTransferFunction(text, "tf.json");
+  } else if (target == "npy") {
+    readNpy(toFile(data, size, ".npy"));
+  } else {
+    std::abort();
+  }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  try {
+    run(data, size);
+  } catch (const tetvr::InputError&) {
+  } catch (const tetvr::IoError&) {
+  } catch (const tetvr::MemoryError&) {
+  }
+  return 0;
+}
