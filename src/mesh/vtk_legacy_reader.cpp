@@ -215,9 +215,16 @@ class LegacyParser {
   }
 
   std::vector<double> readArray(size_t n, const std::string& type, const char* what) {
-    std::vector<double> out(n);
     int ts = typeSize(type);
     if (ts < 0) m_in.fail("unknown data type '" + type + "' for " + what);
+    // The count (a product of header numbers: tuples x components) against
+    // the bytes that could hold it, before anything is allocated: a value
+    // takes at least one byte in ASCII, its size in binary.
+    const uint64_t room = m_in.remaining() + 1;
+    if ((!m_binary || ts == 0) ? n > room : n > room / uint64_t(ts))
+      m_in.fail(std::string(what) + ": " + std::to_string(n) + " values cannot fit in the rest of the file (" +
+                std::to_string(m_in.remaining()) + " bytes)");
+    std::vector<double> out(n);
     if (!m_binary) {
       for (size_t i = 0; i < n; ++i) out[i] = m_in.real(what);
       return out;

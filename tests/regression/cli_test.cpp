@@ -157,6 +157,10 @@ TEST(Cli, HostileInputsGetClearErrors) {
   expect(run("render " + write("big_value.vtk", head + tet + "POINT_DATA 4\nSCALARS s double 1\nLOOKUP_TABLE default\n0 1 2 1e39\n") +
              " --out ''"),
          2, "out-of-range scalar");
+  // A component count that multiplies into more values than the file holds.
+  expect(run("render " + write("many_components.vtk", head + tet + "POINT_DATA 4\nSCALARS s double 200000\nLOOKUP_TABLE default\n0 1 2 3\n") +
+             " --out ''"),
+         2, "cannot fit in the rest of the file");
   const std::string post = tetvr::test::dataPath("vtk_post_small/post.vtk");
   expect(run("render " + post + " --out '' --tf " +
              write("big_tf.json", R"({"colors": [[0, 1, 1, 1], [1e308, 1, 0, 0]], "opacity": [[0, 0], [1, 1]]})")),
