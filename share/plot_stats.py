@@ -21,11 +21,22 @@ COMPONENTS = ["t_init", "t_scvt", "t_merge", "t_misc", "t_copy", "t_poll", "t_se
 WAITS = ("send_wait", "recv_wait", "sync_wait")
 
 
+def die(msg):
+    """Bad input: one line naming the file, exit 2 (docs/cli.md), no traceback."""
+    print(msg, file=sys.stderr)
+    sys.exit(2)
+
+
 def load(path):
-    with open(path) as f:
-        j = json.load(f)
+    try:
+        with open(path) as f:
+            j = json.load(f)
+    except OSError as e:
+        die(f"tetvr plot: {path}: cannot open ({e.strerror})")
+    except json.JSONDecodeError as e:
+        die(f"tetvr plot: {path}: not JSON ({e.msg} at line {e.lineno})")
     if "frames" not in j or not j["frames"] or "ranks" not in j["frames"][0]:
-        sys.exit(f"{path}: not a tetvr stats file (no frames with per-rank data)")
+        die(f"tetvr plot: {path}: not a tetvr stats file (no frames with per-rank data)")
     return j
 
 
@@ -168,11 +179,17 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     runs = [load(p) for p in a.stats]
     for k, j in enumerate(runs):
-        suffix = "" if len(runs) == 1 else f"_P{j['machine']['ranks']}_{k}"
-        breakdown(j, a.out, suffix)
-        merge_by_rank(j, a.out, suffix)
-        threads(j, a.out, suffix)
-    scaling(runs, a.out)
+        try:
+            suffix = "" if len(runs) == 1 else f"_P{j['machine']['ranks']}_{k}"
+            breakdown(j, a.out, suffix)
+            merge_by_rank(j, a.out, suffix)
+            threads(j, a.out, suffix)
+        except (KeyError, TypeError, ValueError, IndexError) as e:
+            die(f"tetvr plot: {a.stats[k]}: not a tetvr stats file of schema tetvr-stats/1 ({type(e).__name__}: {e})")
+    try:
+        scaling(runs, a.out)
+    except (KeyError, TypeError, ValueError, IndexError) as e:
+        die(f"tetvr plot: the stats files lack what the scaling chart needs ({type(e).__name__}: {e})")
     print("wrote", ", ".join(sorted(os.listdir(a.out))))
 
 

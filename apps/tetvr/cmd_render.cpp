@@ -241,6 +241,7 @@ void addRender(CLI::App& app) {
     std::vector<TransferFunction> tfs(fields.size());
     const bool tty = root && isatty(2);
     int frame = 0;
+    bool warnedBlank = false;
     for (size_t s = 0; s < steps.size(); ++s) {
       double tRead = 0, tSet = 0;
       if (s > 0) {  // a time step: new values for the same cells
@@ -279,6 +280,19 @@ void addRender(CLI::App& app) {
             if (!o->raw.empty()) writeNpy(frameName(o->raw, frame, nFrames), img);
           });
           if (root) {
+            // A blank frame is almost never what was meant: say why it may be.
+            bool blank = true;
+            for (size_t i = 3; i < img.rgba.size() && blank; i += 4) blank = img.rgba[i] == 0.0f;
+            if (blank && !warnedBlank) {
+              warnedBlank = true;
+              std::cerr << "tetvr: note: frame " << frame << " is empty: " <<
+                  (renderer->scalarMin() == renderer->scalarMax()
+                       ? "the field '" + renderer->field() + "' is constant (" + std::to_string(renderer->scalarMin()) +
+                             "), so a transfer function over its range sees one value"
+                       : "the transfer function's opacity may be zero over the field's range [" +
+                             std::to_string(renderer->scalarMin()) + ", " + std::to_string(renderer->scalarMax()) +
+                             "], or the view misses the mesh") << "\n";
+            }
             if (tty)
               std::cerr << "\rtetvr: frame " << frame + 1 << "/" << nFrames << ", " << double(frame + 1) / rec.seconds()
                         << " frames/s   " << std::flush;

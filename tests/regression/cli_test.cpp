@@ -165,6 +165,12 @@ TEST(Cli, HostileInputsGetClearErrors) {
   expect(run("render " + post + " --out '' --tf " +
              write("big_tf.json", R"({"colors": [[0, 1, 1, 1], [1e308, 1, 0, 0]], "opacity": [[0, 0], [1, 1]]})")),
          2, "beyond the float range");
+  // tetvr plot: one line naming the file, exit 2, no Python traceback.
+  ::Run plot = run("plot " + write("not_stats.json", R"({"frames": [{"ranks": [{"x": 1}]}]})") + " --out " +
+                   tetvr::test::outputPath("bad_plots"));
+  EXPECT_EQ(plot.code, 2) << plot.out;
+  EXPECT_NE(plot.out.find("not_stats.json: not a tetvr stats file"), std::string::npos) << plot.out;
+  EXPECT_EQ(plot.out.find("Traceback"), std::string::npos) << plot.out;
   const std::string dir = tetvr::test::outputPath("a_folder.vtk");
   std::filesystem::create_directories(dir);
   expect(run("render " + dir + " --out ''"), 2, "is a directory");
