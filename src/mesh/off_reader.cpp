@@ -19,7 +19,9 @@ UnstructuredGrid readOff(const std::string& path) {
   int64_t nt = in.integer("tet count");
   if (nv < 0 || nt < 0) in.fail("negative counts");
   // Every value takes at least two bytes of text: reject absurd counts early.
-  if (uint64_t(nv) * 8 + uint64_t(nt) * 8 > in.remaining() + 16)
+  // (Divided, not multiplied: a count near 2^61 must not wrap past the check.)
+  const uint64_t room = (in.remaining() + 16) / 8;
+  if (uint64_t(nv) > room || uint64_t(nt) > room - uint64_t(nv))
     in.fail("counts " + std::to_string(nv) + " vertices, " + std::to_string(nt) +
             " tets are larger than the file can hold (truncated or wrong counts)");
   UnstructuredGrid g;

@@ -244,6 +244,7 @@ TEST(Readers, BadFilesGiveClearErrors) {
   expectBad(writeFile("nan.vtk", edited("0 0 1  1 0 1", 5, "0 0 nan")), "non-finite");
   expectBad(writeFile("unknown.vtk", edited("10 12 5", 7, "10 99 5")), "unknown cell type 99");
   expectBad(writeFile("absurd.off", "1000000000 5\n0 0 0 1\n"), "larger than the file");
+  expectBad(writeFile("wrapping.off", "2305843009213693952 0\n0 0 0\n"), "larger than the file");  // 8 x count wraps to 0
   expectBad(writeFile("short.off", "4 1\n0 0 0 1\n1 0 0 1\n0 1 0 1\n0 0 1 1\n0 1 2\n"), "end of file");
   expectBad(writeFile("offrange.off", "4 1\n0 0 0 1\n1 0 0 1\n0 1 0 1\n0 0 1 1\n0 1 2 7\n"), "out of range");
   expectBad(writeFile("notxml.vtu", "<VTKFile type=\"UnstructuredGrid\"><Unstr"), "XML error");
