@@ -294,6 +294,9 @@ class VtuParser {
       } else if (format == "appended") {
         auto off = a.attribute("offset");
         if (!off) m_fail(what + ": appended array without offset");
+        const std::string ov = off.value();
+        if (ov.empty() || ov.find_first_not_of("0123456789 ") != std::string::npos)
+          m_fail(what + ": appended offset '" + ov.substr(0, 30) + "' is not a non-negative integer");
         size_t o = size_t(off.as_ullong());
         if (o > m_appended.size()) m_fail(what + ": appended offset " + std::to_string(o) + " beyond the data");
         bytes = decodeBlock(std::string_view(m_appended).substr(o), !m_appendedRaw, what);

@@ -216,6 +216,13 @@ TEST(Readers, VtuEncodings) {
   expectBad(writeFile("zlib_cs.vtu", crafted(1, n, n, big - 8)), "truncated");
   expectBad(writeFile("zlib_count.vtu", crafted(uint64_t(1) << 40, n, n, 20)), "beyond the data");
   expectBad(writeFile("zlib_ratio.vtu", crafted(1, uint64_t(1) << 34, uint64_t(1) << 34, 20)), "claims");
+  // A negative (or fractional) appended offset is an error, not a wrapped huge one.
+  std::string negative[5];
+  for (int i = 0; i < 5; ++i) negative[i] = app[i];
+  negative[1] = "format=\"appended\" offset=\"-8\">";
+  expectBad(writeFile("negative_offset.vtu", doc(" header_type=\"UInt64\"", negative,
+                                                 "<AppendedData encoding=\"raw\">_" + appended + "</AppendedData>")),
+            "appended offset '-8' is not a non-negative integer");
 }
 
 TEST(Readers, WrittenVtuReadsBack) {
