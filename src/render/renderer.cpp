@@ -55,11 +55,13 @@ int defaultThreadCount() {
 size_t estimateImageBytes(const RenderOptions& o, int ranks, int threads, bool root) {
   const double pixels = double(o.width) * double(o.height);
   const double owned = pixels / std::max(1, ranks);
-  // Per owned pixel: a store head (16 bytes) in each thread's store (its
-  // share of the pixels), a first run block (4 runs of 24 bytes), the
-  // composited RGBA (16); on rank 0 the gathered pixels and the image (32).
-  double bytes = owned * (16.0 + 96.0 + 16.0) + (root ? pixels * 32.0 : 0.0);
-  (void)threads;  // the threads split the pixels: their stores together hold each pixel once
+  // Per owned pixel: its store head (16 bytes; the threads split the pixels,
+  // so together their stores hold each once), about one run (24) and the
+  // composited RGBA (16); on rank 0 the image (16) and, over several ranks,
+  // the gathered pixels (16). Measured at one rank: 70 bytes a pixel of peak
+  // growth from 1024^2 to 4096^2 (docs/cli.md), against 72 here.
+  const double bytes = owned * (16.0 + 24.0 + 16.0) + (root ? pixels * (ranks > 1 ? 32.0 : 16.0) : 0.0);
+  (void)threads;
   return size_t(bytes);
 }
 
