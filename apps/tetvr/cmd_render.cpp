@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -55,6 +56,19 @@ std::string flagMessage(std::string msg) {
   for (auto [lib, flag] : kFlags)
     if (msg.rfind(lib, 0) == 0) return flag + msg.substr(std::string(lib).size());
   return msg;
+}
+
+// A test's fault injection: TETVR_FAIL_AT=STAGE:RANK makes that rank fail
+// at that stage (read, distribute, frame: before the second frame, the
+// others already in it), as a broken piece or an allocation could; the
+// tests assert that every rank ends with one message, no hang.
+void failAt(const char* stage, Transport& world) {
+  static const char* spec = std::getenv("TETVR_FAIL_AT");
+  if (!spec) return;
+  const std::string s = spec;
+  const auto colon = s.find(':');
+  if (s.substr(0, colon) == stage && colon != std::string::npos && std::atoi(s.c_str() + colon + 1) == world.rank())
+    throw InputError(std::string("injected failure at ") + stage + " (TETVR_FAIL_AT)");
 }
 
 // Refuses outputs that would overwrite an input or each other (the same
@@ -151,40 +165,51 @@ void addRender(CLI::App& app) {
   cmd->callback([o] {
     Transport& world = cli::world();
     const bool root = world.rank() == 0;
-    // Settings are checked on every rank alike, before any communication;
-    // library errors name the setting, the CLI names the flag.
+    // Settings are checked on every rank alike, so rank 0's outcome is every
+    // rank's (shared: every rank exits cleanly, rank 0 says why); library
+    // errors name the setting, the CLI names the flag.
     RenderOptions ropt;
-    parseSize(o->size, ropt.width, ropt.height);
-    if (o->depth != -1 && o->depth < 1) throw InputError("--buffer-depth must be at least 1");
-    ropt.regions = o->regions, ropt.earlyTermination = o->early, ropt.bufferDepth = o->depth > 0 ? o->depth : 0;
-    ropt.buffers = o->buffers, ropt.pollInterval = o->poll, ropt.syncInterval = o->sync;
-    ropt.threads = o->threads, ropt.bandRows = o->bandRows;
+    std::vector<std::string> views, fields, steps;
+    std::exception_ptr settingsError;
     try {
-      ropt.interleave = parseInterleave(o->interleave);
-      ropt.validate();
-    } catch (const InputError& e) {
-      throw InputError(flagMessage(e.what()));
+      parseSize(o->size, ropt.width, ropt.height);
+      if (o->depth != -1 && o->depth < 1) throw InputError("--buffer-depth must be at least 1");
+      ropt.regions = o->regions, ropt.earlyTermination = o->early, ropt.bufferDepth = o->depth > 0 ? o->depth : 0;
+      ropt.buffers = o->buffers, ropt.pollInterval = o->poll, ropt.syncInterval = o->sync;
+      ropt.threads = o->threads, ropt.bandRows = o->bandRows;
+      try {
+        ropt.interleave = parseInterleave(o->interleave);
+        ropt.validate();
+      } catch (const InputError& e) {
+        throw InputError(flagMessage(e.what()));
+      }
+      if (o->distribution != "auto" && o->distribution != "round-robin" && o->distribution != "as-read")
+        throw InputError("--distribution '" + o->distribution + "': expected auto, round-robin or as-read");
+      if (o->orbit < 0) throw InputError("--orbit must not be negative");
+      views = splitList(o->view);
+      if (o->camera.empty()) {
+        if (views.empty()) throw InputError("--view '" + o->view + "': no view given");
+        for (auto& v : views)
+          if (!isViewPreset(v)) throw InputError("unknown view '" + v + "' (expected +x, -x, +y, -y, +z, -z or iso)");
+      }
+      fields = splitList(o->field);
+      if (fields.empty()) fields.push_back("");
+      steps = seriesFiles(o->meshes);
+      checkOutputs({{"--out", o->out}, {"--raw", o->raw}, {"--stats", o->stats}},
+                   [&] {
+                     std::vector<std::string> in = steps;
+                     for (const std::string& m : o->meshes) in.push_back(m);
+                     if (!o->tf.empty()) in.push_back(o->tf);
+                     if (!o->camera.empty()) in.push_back(o->camera);
+                     return in;
+                   }());
+    } catch (...) {
+      settingsError = std::current_exception();
     }
-    if (o->distribution != "auto" && o->distribution != "round-robin" && o->distribution != "as-read")
-      throw InputError("--distribution '" + o->distribution + "': expected auto, round-robin or as-read");
-    if (o->orbit < 0) throw InputError("--orbit must not be negative");
-    auto views = splitList(o->view);
-    if (o->camera.empty()) {
-      if (views.empty()) throw InputError("--view '" + o->view + "': no view given");
-      for (auto& v : views)
-        if (!isViewPreset(v)) throw InputError("unknown view '" + v + "' (expected +x, -x, +y, -y, +z, -z or iso)");
-    }
-    auto fields = splitList(o->field);
-    if (fields.empty()) fields.push_back("");
-    std::vector<std::string> steps = seriesFiles(o->meshes);
-    checkOutputs({{"--out", o->out}, {"--raw", o->raw}, {"--stats", o->stats}},
-                 [&] {
-                   std::vector<std::string> in = steps;
-                   for (const std::string& m : o->meshes) in.push_back(m);
-                   if (!o->tf.empty()) in.push_back(o->tf);
-                   if (!o->camera.empty()) in.push_back(o->camera);
-                   return in;
-                 }());
+    rootOrFail(world, [&] {
+      if (settingsError) std::rethrow_exception(settingsError);
+    });
+    failAt("read", world);
 
     ReadOptions rd;
     rd.tetrahedralize = TetrahedralizeOptions{fields[0], o->mergePoints, o->cellToPoint};
@@ -200,6 +225,7 @@ void addRender(CLI::App& app) {
     ropt.distribution = o->distribution == "round-robin" ? Distribution::RoundRobin
                         : o->distribution == "as-read"   ? Distribution::AsGiven
                                                          : share.distribution;
+    failAt("distribute", world);
     auto renderer = std::make_unique<Renderer>(share.part(), ropt, &world);
     const SetupStats setup = renderer->setupStats();
     if (root && !setup.threadNote.empty()) std::cerr << "tetvr: note: " << setup.threadNote << "\n";
@@ -272,6 +298,7 @@ void addRender(CLI::App& app) {
         for (size_t c = 0; c < nCams; ++c, ++frame) {
           const Camera cam = cameraAt(c);
           FrameStats st;
+          if (frame == 1) failAt("frame", world);
           Image img = renderer->render(cam, tf, &st);
           rec.addFrame(world, st, {{"camera", cam.toJson()}, {"step", s}, {"field", renderer->field()}});
           // A write that fails on rank 0 ends every rank (none waits for the next frame).

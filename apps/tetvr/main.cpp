@@ -60,25 +60,22 @@ int main(int argc, char** argv) {
     } catch (const CLI::ParseError& e) {
       const int rc = rank == 0 ? app.exit(e) : e.get_exit_code();
       code = rc == 0 ? 0 : 2;
-    } catch (const tetvr::MemoryError& e) {
-      if (rank == 0) std::cerr << "tetvr: error: " << e.what() << "\n";
-      code = 3;
-    } catch (const tetvr::IoError& e) {
-      if (rank == 0) std::cerr << "tetvr: error: " << e.what() << "\n";
-      code = 4;
-    } catch (const tetvr::InputError& e) {
-      // Input errors are raised alike on every rank (settings) or shared by
-      // the rank that met them (files): every rank exits cleanly, rank 0 says why.
-      if (rank == 0) std::cerr << "tetvr: error: " << e.what() << "\n";
-      code = 2;
-    } catch (const std::bad_alloc&) {
-      std::cerr << "tetvr: error: out of memory (rank " << rank << ")\n";
-      if (size > 1) MPI_Abort(MPI_COMM_WORLD, 3);
-      code = 3;
     } catch (const std::exception& e) {
-      std::cerr << "tetvr: error: " << e.what() << " (rank " << rank << ")\n";
-      if (size > 1) MPI_Abort(MPI_COMM_WORLD, 1);
-      code = 1;
+      // Errors every rank raised together end each rank cleanly (rank 0 says
+      // why); an error met on one rank ends the whole job, or the others
+      // would wait for it.
+      const bool shared = size == 1 || dynamic_cast<const tetvr::SharedError*>(&e) != nullptr;
+      code = dynamic_cast<const tetvr::MemoryError*>(&e) || dynamic_cast<const std::bad_alloc*>(&e) ? 3
+             : dynamic_cast<const tetvr::IoError*>(&e)                                           ? 4
+             : dynamic_cast<const tetvr::InputError*>(&e)                                        ? 2
+                                                                                                  : 1;
+      const std::string what = dynamic_cast<const std::bad_alloc*>(&e) ? "out of memory" : e.what();
+      if (shared) {
+        if (rank == 0) std::cerr << "tetvr: error: " << what << "\n";
+      } else {
+        std::cerr << "tetvr: error: " << what << (size > 1 ? " (rank " + std::to_string(rank) + ")" : "") << "\n";
+        if (size > 1) MPI_Abort(MPI_COMM_WORLD, code);
+      }
     }
     tetvr::cli::g_world = nullptr;
   }

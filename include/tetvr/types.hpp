@@ -53,6 +53,26 @@ class MemoryError : public std::runtime_error {
   explicit MemoryError(const std::string& what) : std::runtime_error(what) {}
 };
 
+// An error that every rank of a job raised together (rootOrFail,
+// allOrFail, collective checks): each rank can exit cleanly. Any other error
+// met on one rank must end the job (the CLI calls MPI_Abort), or the other
+// ranks would wait for it forever.
+struct SharedError {
+  virtual ~SharedError() = default;
+};
+class SharedInputError : public InputError, public SharedError {
+ public:
+  using InputError::InputError;
+};
+class SharedIoError : public IoError, public SharedError {
+ public:
+  using IoError::IoError;
+};
+class SharedMemoryError : public MemoryError, public SharedError {
+ public:
+  using MemoryError::MemoryError;
+};
+
 // A render stopped by its cancel flag (Renderer::setCancelFlag).
 class Cancelled : public std::runtime_error {
  public:

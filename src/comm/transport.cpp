@@ -54,9 +54,9 @@ std::string kindOf(const std::exception& e, const std::string& what) {
 }
 [[noreturn]] void rethrowShared(const std::string& shared, const std::string& prefix) {
   const std::string msg = prefix + shared.substr(1);
-  if (shared[0] == 'O') throw IoError(msg);
-  if (shared[0] == 'M') throw MemoryError(msg);
-  throw InputError(msg);
+  if (shared[0] == 'O') throw SharedIoError(msg);
+  if (shared[0] == 'M') throw SharedMemoryError(msg);
+  throw SharedInputError(msg);
 }
 }  // namespace
 

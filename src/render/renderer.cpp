@@ -107,7 +107,8 @@ void RendererState::build(const MeshPart& p, const RenderOptions& o, Transport* 
   double total = double(mesh.cells.size());
   t->allreduceSum({&total, 1});
   setup.totalCells = uint64_t(total);
-  if (setup.totalCells == 0) throw InputError("the mesh has no cells with non-zero volume: nothing to render");
+  if (setup.totalCells == 0)  // (known on every rank: after the reduction)
+    throw SharedInputError("the mesh has no cells with non-zero volume: nothing to render");
   tree = partition::buildKdTree(mesh, options.regions, *t, a.cellIds);
   for (auto& r : tree.regions) bounds.extend(r.cellBounds);
   startThreads();
