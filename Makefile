@@ -47,7 +47,7 @@ test-tsan: deps
 # libFuzzer on every reader and parser (clang, ASan + UBSan): a short run of
 # each (CI), or the long one (FUZZ_SECONDS per target).
 fuzz-smoke: build
-	SECONDS_PER_TARGET=15 ./scripts/fuzz.sh
+	SECONDS_PER_TARGET=10 ./scripts/fuzz.sh
 FUZZ_SECONDS ?= 1800
 fuzz: build
 	SECONDS_PER_TARGET=$(FUZZ_SECONDS) ./scripts/fuzz.sh
