@@ -1,5 +1,5 @@
 // Real and generated meshes against the float64 reference integrator
-// (tests/reference): PSNR >= 50 dB and max abs error <= 0.01, including a
+// (tests/reference): max abs error <= 5e-5 and PSNR >= 100 dB, including a
 // non-convex mesh with holes and a camera inside the mesh.
 #include <gtest/gtest.h>
 
@@ -39,7 +39,7 @@ void compare(const std::string& name, const TetMesh& mesh, const Camera& cam, co
   double cover = 0;
   for (size_t i = 3; i < want.rgba.size(); i += 4) cover += want.rgba[i] > 0.01;
   EXPECT_GT(cover, 0.05 * W * H) << name << ": the scene should cover the image";
-  auto d = test::expectImagesClose(got, want, name, 0.01, 50.0);
+  auto d = test::expectImagesClose(got, want, name, 5e-5, 100.0);  // measured: within 2.2e-5 (SLAC pillbox)
   std::cout << name << ": max " << d.maxAbs << ", mean " << d.meanAbs << ", PSNR " << d.psnr << " dB\n";
 }
 
