@@ -255,6 +255,17 @@ MeshPart partOf(const nb::dict& d) {
   return p;
 }
 
+// A copy of the grid's array `name` as (n,) or (n, components).
+nb::ndarray<nb::numpy, double> arrayNamed(const std::vector<DataArray>& arrays, const char* kind, const std::string& name) {
+  for (auto& a : arrays)
+    if (a.name == name) {
+      std::vector<double> v = a.values;
+      return a.components == 1 ? arrayOf<double>(std::move(v), {a.tuples()})
+                               : arrayOf<double>(std::move(v), {a.tuples(), size_t(a.components)});
+    }
+  throw InputError(std::string("no ") + kind + " array '" + name + "'");
+}
+
 bool isFileError(const std::string& m) {
   for (const char* k : {"cannot open", "cannot read", "cannot write", "No such file", "is a directory"})
     if (m.find(k) != std::string::npos) return true;
@@ -336,26 +347,8 @@ NB_MODULE(_tetvr, m) {
                      for (auto& a : g.grid.cellData) n.push_back(a.name);
                      return n;
                    })
-      .def("point_array",
-           [](const PyGrid& g, const std::string& name) {
-             for (auto& a : g.grid.pointData)
-               if (a.name == name) {
-                 std::vector<double> v = a.values;
-                 return a.components == 1 ? arrayOf<double>(std::move(v), {a.tuples()})
-                                          : arrayOf<double>(std::move(v), {a.tuples(), size_t(a.components)});
-               }
-             throw InputError("no point array '" + name + "'");
-           })
-      .def("cell_array",
-           [](const PyGrid& g, const std::string& name) {
-             for (auto& a : g.grid.cellData)
-               if (a.name == name) {
-                 std::vector<double> v = a.values;
-                 return a.components == 1 ? arrayOf<double>(std::move(v), {a.tuples()})
-                                          : arrayOf<double>(std::move(v), {a.tuples(), size_t(a.components)});
-               }
-             throw InputError("no cell array '" + name + "'");
-           })
+      .def("point_array", [](const PyGrid& g, const std::string& name) { return arrayNamed(g.grid.pointData, "point", name); })
+      .def("cell_array", [](const PyGrid& g, const std::string& name) { return arrayNamed(g.grid.cellData, "cell", name); })
       .def("points", [](const PyGrid& g) {
         std::vector<double> v = g.grid.points;
         return arrayOf<double>(std::move(v), {g.grid.pointCount(), 3});

@@ -115,24 +115,17 @@ void Frame::bin(int thread) {
     at += n;
     w.binned += c1 - c0;
     for (uint32_t c = c0; c < c1; ++c) {
-      const uint32_t* v = m_r.mesh.cells[c].v;
-      const int nbehind = m_r.behind[v[0]] + m_r.behind[v[1]] + m_r.behind[v[2]] + m_r.behind[v[3]];
-      if (nbehind == 4) {
+      const Footprint fp = footprint(fc, m_r.mesh.cells[c].v);
+      if (fp.kind == Footprint::Culled) {
         ++w.binCulled;
         continue;
       }
-      if (nbehind > 0) {  // clipped: every thread keeps its rows of it
+      if (fp.kind == Footprint::Clipped) {  // every thread keeps its rows of it
         ++w.binClipped;
         for (size_t u = 0; u < T; ++u) out[u].push_back(c);
         continue;
       }
-      int64_t x0, x1, y0, y1, a, b, d, e;
-      screenBox(fc, v, x0, x1, y0, y1, a, b, d, e);
-      if (x0 > x1 || y0 > y1) {
-        ++w.binCulled;
-        continue;
-      }
-      const int b0 = int(y0) / h, b1 = int(y1) / h;
+      const int b0 = int(fp.y0) / h, b1 = int(fp.y1) / h;
       if (b1 - b0 + 1 >= int(T)) {  // bands of every thread
         for (size_t u = 0; u < T; ++u) out[u].push_back(c);
         continue;

@@ -37,15 +37,9 @@ ScaleModel::ScaleModel(const TetMesh& mesh, const Camera& camera, const Transfer
   m_rowHi.assign(mesh.cells.size(), kCulled);
   for (size_t i = 0; i < mesh.cells.size(); ++i) {
     current = uint32_t(i);
-    const uint32_t* v = mesh.cells[i].v;
-    if (behind[v[0]] + behind[v[1]] + behind[v[2]] + behind[v[3]] == 4) {
-    } else if (behind[v[0]] || behind[v[1]] || behind[v[2]] || behind[v[3]]) {
-      m_rowLo[i] = m_rowHi[i] = kClipped;
-    } else {
-      int64_t x0, x1, y0, y1, a, b2, c, d;
-      render::screenBox(fc, v, x0, x1, y0, y1, a, b2, c, d);
-      if (x0 <= x1 && y0 <= y1) m_rowLo[i] = int32_t(y0), m_rowHi[i] = int32_t(y1);
-    }
+    const render::Footprint fp = render::footprint(fc, mesh.cells[i].v);
+    if (fp.kind == render::Footprint::Clipped) m_rowLo[i] = m_rowHi[i] = kClipped;
+    if (fp.kind == render::Footprint::Box) m_rowLo[i] = int32_t(fp.y0), m_rowHi[i] = int32_t(fp.y1);
     render::scanConvertCell(fc, mesh.cells[i], mesh.cellScalars.empty() ? nullptr : &mesh.cellScalars[i], {}, sink, k,
                             scratch);
   }

@@ -348,20 +348,35 @@ void rasterizeTet(const FrameContext& f, const uint32_t id[4], int sigma, const 
   }
 }
 
-// The pixel box [x0, x1] x [y0, y1] (clamped to the image; empty if x0 > x1
-// or y0 > y1) holding every pixel centre a cell in front of the near plane
-// may cover, and its fixed-point screen extent.
-inline void screenBox(const FrameContext& f, const uint32_t v[4], int64_t& x0, int64_t& x1, int64_t& y0, int64_t& y1,
-                      int64_t& minX, int64_t& maxX, int64_t& minY, int64_t& maxY) {
-  minX = f.proj[v[0]].X, maxX = minX, minY = f.proj[v[0]].Y, maxY = minY;
+// Where a cell lands this frame: wholly behind the near plane or on no pixel
+// of the image (Culled), across the near plane (Clipped: clipped in 3D), or
+// in front of it with the pixel box [x0, x1] x [y0, y1] (clamped to the
+// image) that holds every pixel centre it may cover, and its fixed-point
+// screen extent. The one test the scan, the threads' binning and the scale
+// model share.
+struct Footprint {
+  enum Kind { Culled, Clipped, Box } kind = Culled;
+  int64_t x0 = 0, x1 = -1, y0 = 0, y1 = -1, minX = 0, maxX = 0, minY = 0, maxY = 0;
+};
+inline Footprint footprint(const FrameContext& f, const uint32_t v[4]) {
+  Footprint b;
+  const int nbehind = f.behind[v[0]] + f.behind[v[1]] + f.behind[v[2]] + f.behind[v[3]];
+  if (nbehind == 4) return b;
+  if (nbehind > 0) {
+    b.kind = Footprint::Clipped;
+    return b;
+  }
+  b.minX = f.proj[v[0]].X, b.maxX = b.minX, b.minY = f.proj[v[0]].Y, b.maxY = b.minY;
   for (int i = 1; i < 4; ++i) {
     const auto& p = f.proj[v[i]];
-    minX = std::min(minX, p.X), maxX = std::max(maxX, p.X);
-    minY = std::min(minY, p.Y), maxY = std::max(maxY, p.Y);
+    b.minX = std::min(b.minX, p.X), b.maxX = std::max(b.maxX, p.X);
+    b.minY = std::min(b.minY, p.Y), b.maxY = std::max(b.maxY, p.Y);
   }
   const int64_t one = int64_t(1) << view::kFixedShift;
-  x0 = std::max<int64_t>(0, ceilDiv(minX, one)), x1 = std::min<int64_t>(f.view->width() - 1, floorDiv(maxX, one));
-  y0 = std::max<int64_t>(0, ceilDiv(minY, one)), y1 = std::min<int64_t>(f.view->height() - 1, floorDiv(maxY, one));
+  b.x0 = std::max<int64_t>(0, ceilDiv(b.minX, one)), b.x1 = std::min<int64_t>(f.view->width() - 1, floorDiv(b.maxX, one));
+  b.y0 = std::max<int64_t>(0, ceilDiv(b.minY, one)), b.y1 = std::min<int64_t>(f.view->height() - 1, floorDiv(b.maxY, one));
+  if (b.x0 <= b.x1 && b.y0 <= b.y1) b.kind = Footprint::Box;
+  return b;
 }
 
 // Scan-converts one cell into segments passed to sink(x, y, zin, zout, rgba),
@@ -374,13 +389,13 @@ void scanConvertCell(const FrameContext& f, const Cell& cell, const float* const
   // Culling first (most cells of a large mesh cover no pixel centre), from
   // the nodes in any order; the ids are sorted only for cells drawn.
   const uint32_t* v = cell.v;
-  const int nbehind = f.behind[v[0]] + f.behind[v[1]] + f.behind[v[2]] + f.behind[v[3]];
-  if (nbehind == 4) {
+  const Footprint fp = footprint(f, v);
+  if (fp.kind == Footprint::Culled) {
     ++k.culled;
     return;
   }
   uint32_t id[4] = {v[0], v[1], v[2], v[3]};
-  if (nbehind > 0) {
+  if (fp.kind == Footprint::Clipped) {
     const int sigma = sortIds(id);  // cells are stored positively oriented
     // (Rare: the camera is inside the mesh. Every thread clips the cell and
     // keeps the segments on its rows.)
@@ -397,25 +412,20 @@ void scanConvertCell(const FrameContext& f, const Cell& cell, const float* const
     }
     return;
   }
-  int64_t x0, x1, y0, y1, minX, maxX, minY, maxY;
-  screenBox(f, v, x0, x1, y0, y1, minX, maxX, minY, maxY);
-  if (x0 > x1 || y0 > y1) {
-    ++k.culled;
-    return;
-  }
-  if (rows.next(int(y0)) > y1) {
+  const int x0 = int(fp.x0), x1 = int(fp.x1), y0 = int(fp.y0), y1 = int(fp.y1);
+  if (rows.next(y0) > y1) {
     ++k.skipped;
     return;
   }
   ++k.setups;
-  if (rows.all() || rows.owns(int(y0))) ++k.primary;
+  if (rows.all() || rows.owns(y0)) ++k.primary;
   const int sigma = sortIds(id);  // cells are stored positively oriented
   // int64 is exact while the cell's screen box stays below 2^13 pixels.
   constexpr int64_t lim = int64_t(1) << (13 + view::kFixedShift);
-  if (maxX - minX <= lim && maxY - minY <= lim)
-    rasterizeTet<int64_t>(f, id, sigma, constant, int(x0), int(x1), int(y0), int(y1), rows, sink, k);
+  if (fp.maxX - fp.minX <= lim && fp.maxY - fp.minY <= lim)
+    rasterizeTet<int64_t>(f, id, sigma, constant, x0, x1, y0, y1, rows, sink, k);
   else
-    rasterizeTet<Int128>(f, id, sigma, constant, int(x0), int(x1), int(y0), int(y1), rows, sink, k);
+    rasterizeTet<Int128>(f, id, sigma, constant, x0, x1, y0, y1, rows, sink, k);
 }
 
 }  // namespace tetvr::render

@@ -19,6 +19,7 @@
 
 #include "delay_transport.hpp"
 #include "reference/reference_integrator.hpp"
+#include "scenes.hpp"
 #include "stats/frame_report.hpp"
 #include "tetvr/generate.hpp"
 #include "tetvr/mpi.hpp"
@@ -132,13 +133,7 @@ int main(int argc, char** argv) {
         zoom.focalPoint = b.lo + 0.3 * (b.hi - b.lo);
         zoom.zoom(4.0);
         cams.push_back({"zoom.persp", zoom});
-        Camera inside;
-        inside.position = Vec3(b.lo.x + 0.2 * (b.hi.x - b.lo.x), b.lo.y + 0.3 * (b.hi.y - b.lo.y),
-                               b.lo.z + 0.55 * (b.hi.z - b.lo.z));
-        inside.focalPoint = b.center();
-        inside.viewUp = Vec3(0, 0, 1);
-        inside.viewAngle = 60;
-        cams.push_back({"inside.persp", inside});
+        cams.push_back({"inside.persp", test::insideCamera(b)});
         TransferFunction tf;
         std::string tfj = comm.broadcastString(root ? tfFor(sc.mesh).toJson().dump() : "", 0);
         tf = parseTransferFunction(tfj, "tf");

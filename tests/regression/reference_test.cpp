@@ -7,6 +7,7 @@
 #include <random>
 
 #include "reference/reference_integrator.hpp"
+#include "scenes.hpp"
 #include "tetvr/generate.hpp"
 #include "tetvr/renderer.hpp"
 #include "test_util.hpp"
@@ -141,15 +142,7 @@ TEST_P(CellData, MatchesTheReference) {
   Bounds b = m.bounds();
   auto tf = bumpyTf(m.scalarMin, m.scalarMax, b.diagonal());
   const std::string view = GetParam();
-  Camera cam;
-  if (view == "inside") {
-    cam.position = Vec3(b.lo.x + 0.2 * (b.hi.x - b.lo.x), b.lo.y + 0.3 * (b.hi.y - b.lo.y), b.lo.z + 0.55 * (b.hi.z - b.lo.z));
-    cam.focalPoint = b.center();
-    cam.viewUp = Vec3(0, 0, 1);
-    cam.viewAngle = 60;
-  } else {
-    cam = presetCamera(view == "ortho" ? "+x" : "iso", b, view == "ortho");
-  }
+  const Camera cam = view == "inside" ? test::insideCamera(b) : presetCamera(view == "ortho" ? "+x" : "iso", b, view == "ortho");
   Image got = renderWith(m, cam, tf, 72, 64);
   Image want = test::referenceRender(m, cam, tf, 72, 64);
   auto d = test::expectImagesClose(got, want, std::string("cells.") + view, 1e-4, 80.0);

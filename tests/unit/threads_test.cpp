@@ -9,6 +9,7 @@
 #include <mutex>
 
 #include "comm/local_transport.hpp"
+#include "scenes.hpp"
 #include "tetvr/generate.hpp"
 #include "tetvr/renderer.hpp"
 #include "test_util.hpp"
@@ -35,12 +36,7 @@ class Threads : public ::testing::TestWithParam<ThreadCase> {
     s_tf = new TransferFunction(defaultTransferFunction(s_mesh->scalarMin, s_mesh->scalarMax, b.diagonal()));
     s_tf->unitDistance = b.diagonal() / 30;
     s_cams = {presetCamera("+x", b, true), presetCamera("iso", b, false)};
-    Camera inside;
-    inside.position = Vec3(b.lo.x + 0.2 * (b.hi.x - b.lo.x), b.lo.y + 0.3 * (b.hi.y - b.lo.y), b.lo.z + 0.55 * (b.hi.z - b.lo.z));
-    inside.focalPoint = b.center();
-    inside.viewUp = Vec3(0, 0, 1);
-    inside.viewAngle = 60;
-    s_cams.push_back(inside);
+    s_cams.push_back(test::insideCamera(b));
   }
   static void TearDownTestSuite() {
     delete s_mesh;
