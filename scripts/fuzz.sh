@@ -3,7 +3,10 @@
 # clang, makes seed corpora (fuzz/seeds plus small files written by the CLI),
 # replays every regression file in tests/data/fuzz/<target>/ (each once
 # crashed a reader; it must not any more), then fuzzes each target for
-# SECONDS seconds (default 20: `make fuzz-smoke`; `make fuzz` runs 1800).
+# SECONDS_PER_TARGET wall seconds (default 20; `make fuzz-smoke` runs 10), or,
+# with CPU_SECONDS_PER_TARGET set, until the harness has used that much CPU
+# time (`make fuzz` runs 1800: the 30 CPU-minutes of #15, whatever else the
+# machine is doing; `nice` it to fuzz in the background).
 # Findings land in build-fuzz/findings/<target>/; a finding fails the run.
 #   scripts/fuzz.sh [target ...]        (targets: vtk vtu off pvtu pvd camera tf npy)
 set -euo pipefail
@@ -30,6 +33,35 @@ if [ ! -d "$seeds/vtu" ]; then
   cp tests/data/*.vtu "$seeds/vtu/" 2>/dev/null || true
 fi
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+# One harness run. With a CPU budget the fuzzer runs without a wall limit and
+# gets SIGINT (libFuzzer then prints its final stats and exits 0) once its
+# user + system time, read from /proc, reaches the budget; libFuzzer exits 72
+# when interrupted.
+run_target() {
+  local t=$1; shift
+  local flags=(-rss_limit_mb=4096 -malloc_limit_mb=2048 -artifact_prefix="build-fuzz/findings/$t/" -print_final_stats=1)
+  if [ -z "${CPU_SECONDS_PER_TARGET:-}" ]; then
+    build-fuzz/fuzz/fuzz_$t "$@" -max_total_time="$seconds" "${flags[@]}" > "build-fuzz/$t.log" 2>&1
+    return
+  fi
+  build-fuzz/fuzz/fuzz_$t "$@" "${flags[@]}" > "build-fuzz/$t.log" 2>&1 &
+  local pid=$! tick interrupted=0 rc=0
+  tick=$(getconf CLK_TCK)
+  while kill -0 "$pid" 2>/dev/null; do
+    local used
+    used=$(awk -v k="$tick" '{ sub(/^.*\) /, ""); print int(($12 + $13) / k) }' "/proc/$pid/stat" 2>/dev/null || echo 0)
+    echo "$used" > "build-fuzz/$t.cpu"
+    if [ "$used" -ge "$CPU_SECONDS_PER_TARGET" ]; then kill -INT "$pid" 2>/dev/null; interrupted=1; fi
+    sleep 5
+  done
+  wait "$pid" || rc=$?
+  [ "$interrupted" = 1 ] && [ "$rc" = 72 ] && rc=0
+  return "$rc"
+}
+cpu_seconds_of_log() {
+  if [ -n "${CPU_SECONDS_PER_TARGET:-}" ]; then cat "build-fuzz/$1.cpu"; else echo "$seconds (wall)"; fi
+}
+
 status=0
 for t in "${targets[@]}"; do
   corpus=build-fuzz/corpus/$t findings=build-fuzz/findings/$t
@@ -40,9 +72,8 @@ for t in "${targets[@]}"; do
   if [ -d tests/data/fuzz/$t ] && [ -n "$(ls tests/data/fuzz/$t)" ]; then
     build-fuzz/fuzz/fuzz_$t tests/data/fuzz/$t/* >/dev/null 2>&1 || { echo "fuzz $t: a regression file fails"; status=1; }
   fi
-  if build-fuzz/fuzz/fuzz_$t "${dirs[@]}" -max_total_time="$seconds" -rss_limit_mb=4096 -malloc_limit_mb=2048 \
-      -artifact_prefix="$findings/" -print_final_stats=1 > "build-fuzz/$t.log" 2>&1; then
-    echo "fuzz $t: ${seconds} s, $(grep -m1 -o 'stat::number_of_executed_units: *[0-9]*' build-fuzz/$t.log | grep -o '[0-9]*$') runs, no finding"
+  if run_target "$t" "${dirs[@]}"; then
+    echo "fuzz $t: $(cpu_seconds_of_log "$t") CPU s, $(grep -m1 -o 'stat::number_of_executed_units: *[0-9]*' build-fuzz/$t.log | grep -o '[0-9]*$') runs, no finding"
   else
     echo "fuzz $t: FINDING, see build-fuzz/$t.log and $findings/"
     grep -m3 -E "ERROR|runtime error|==ERROR" "build-fuzz/$t.log" || true
