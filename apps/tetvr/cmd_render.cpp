@@ -121,7 +121,7 @@ void addRender(CLI::App& app) {
     std::string field, tf, camera, view = "iso", size = "512x512", out = "tetvr.png", raw, stats;
     std::string interleave = "scanline", distribution = "auto";
     double zoom = 1.0, early = 0.999999;
-    bool parallel = false, mergePoints = false, tfRescale = false, table = true, cellToPoint = false;
+    bool parallel = false, mergePoints = false, tfRescale = false, table = true, cellToPoint = false, legend = false;
     int regions = 64, depth = -1, buffers = 2, poll = 16, sync = 1000, orbit = 0, threads = 0, bandRows = 0;
   };
   auto o = std::make_shared<Opts>();
@@ -142,6 +142,8 @@ void addRender(CLI::App& app) {
   cmd->add_flag("--parallel", o->parallel, "Orthographic projection for view presets");
   cmd->add_option("--size", o->size, "Image size WxH")->capture_default_str();
   cmd->add_option("--out", o->out, "PNG output (composited over the background); frames get _NNN")->capture_default_str();
+  cmd->add_flag("--legend", o->legend,
+                "Draw the colour legend on the PNG: the colour bar, the opacity curve, the field's name and range");
   cmd->add_option("--raw", o->raw, "NPY output: float32 (H, W, 4) premultiplied RGBA of the volume alone");
   cmd->add_option("--stats", o->stats, "Stats JSON output");
   cmd->add_option("--regions", o->regions, "k-d tree regions")->capture_default_str();
@@ -303,7 +305,12 @@ void addRender(CLI::App& app) {
           rec.addFrame(world, st, {{"camera", cam.toJson()}, {"step", s}, {"field", renderer->field()}});
           // A write that fails on rank 0 ends every rank (none waits for the next frame).
           rootOrFail(world, [&] {
-            if (!o->out.empty()) writePng(frameName(o->out, frame, nFrames), img, tf.background);
+            if (!o->out.empty()) {
+              std::vector<unsigned char> rgb = compositeRgb8(img, tf.background);
+              if (o->legend)
+                drawLegend(rgb, img.width, img.height, tf, renderer->field(), renderer->scalarMin(), renderer->scalarMax());
+              writePngRgb(frameName(o->out, frame, nFrames), img.width, img.height, rgb);
+            }
             if (!o->raw.empty()) writeNpy(frameName(o->raw, frame, nFrames), img);
           });
           if (root) {

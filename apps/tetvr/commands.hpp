@@ -11,6 +11,9 @@ void addDiff(CLI::App& app);
 void addSimulate(CLI::App& app);
 void addPlot(CLI::App& app);
 void addSplit(CLI::App& app);
+void addView(CLI::App& app);
+// `tetvr view ...`: replaces the process with the Python viewer (returns only on failure).
+int execViewer(int argc, char** argv);
 
 // Parses "WxH".
 void parseSize(const std::string& s, int& w, int& h);

@@ -2,6 +2,7 @@
 #include <mpi.h>
 
 #include <iostream>
+#include <string>
 
 #include "cli_world.hpp"
 #include "commands.hpp"
@@ -35,6 +36,8 @@ struct MpiSession {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The viewer is a Python program: hand it over before MPI starts here.
+  if (argc > 1 && std::string(argv[1]) == "view") return tetvr::cli::execViewer(argc, argv);
   MpiSession mpi(&argc, &argv);
   int rank = 0, size = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
@@ -52,6 +55,7 @@ int main(int argc, char** argv) {
     tetvr::cli::addSimulate(app);
     tetvr::cli::addPlot(app);
     tetvr::cli::addSplit(app);
+    tetvr::cli::addView(app);
     // Exit codes (docs/cli.md): 0 success (and --help), 1 an internal error,
     // 2 bad input or options, 3 out of memory, 4 an output or input that
     // could not be written or read.

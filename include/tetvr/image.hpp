@@ -15,6 +15,14 @@ struct Image {
   const float* pixel(int x, int y) const { return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4]; }
 };
 
+struct TransferFunction;
+
+// The image composited over `background`, as 8-bit RGB (what PNG output holds).
+std::vector<unsigned char> compositeRgb8(const Image& img, const std::array<double, 3>& background);
+// Draws the colour legend onto 8-bit RGB (w x h): the TF's colours over
+// [lo, hi], its opacity curve, `title` and the range (--legend).
+void drawLegend(std::vector<unsigned char>& rgb, int w, int h, const TransferFunction& tf, const std::string& title,
+                double lo, double hi);
 // 8-bit PNG of the image composited over `background`.
 void writePng(const std::string& path, const Image& img, const std::array<double, 3>& background);
 // 8-bit RGB PNG from raw bytes (for difference images and charts).

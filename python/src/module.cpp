@@ -272,6 +272,19 @@ bool isFileError(const std::string& m) {
   return false;
 }
 
+// A float32 (H, W, 4) array (any strides) as an Image.
+Image imageOf(const StridedArray& img, const char* what) {
+  if (img.ndim() != 3 || img.shape(2) != 4 || img.dtype() != nb::dtype<float>())
+    throw nb::type_error((std::string(what) + ": expected a float32 array of shape (H, W, 4)").c_str());
+  Image im(int(img.shape(1)), int(img.shape(0)));
+  const float* d = static_cast<const float*>(img.data());
+  for (size_t y = 0; y < img.shape(0); ++y)
+    for (size_t x = 0; x < img.shape(1); ++x)
+      for (size_t c = 0; c < 4; ++c)
+        im.rgba[(y * img.shape(1) + x) * 4 + c] = d[y * size_t(img.stride(0)) + x * size_t(img.stride(1)) + c * size_t(img.stride(2))];
+  return im;
+}
+
 }  // namespace
 
 NB_MODULE(_tetvr, m) {
@@ -461,15 +474,31 @@ NB_MODULE(_tetvr, m) {
   });
   m.def("load_tf_text", [](const std::string& path) { return loadTransferFunction(path).toJson().dump(); });
   m.def("write_png", [](const StridedArray& img, const std::string& path, const std::array<double, 3>& background) {
-    if (img.ndim() != 3 || img.shape(2) != 4 || img.dtype() != nb::dtype<float>())
-      throw nb::type_error("to_png: expected a float32 array of shape (H, W, 4)");
-    Image im(int(img.shape(1)), int(img.shape(0)));
-    const float* d = static_cast<const float*>(img.data());
-    for (size_t y = 0; y < img.shape(0); ++y)
-      for (size_t x = 0; x < img.shape(1); ++x)
-        for (size_t c = 0; c < 4; ++c)
-          im.rgba[(y * img.shape(1) + x) * 4 + c] = d[y * size_t(img.stride(0)) + x * size_t(img.stride(1)) + c * size_t(img.stride(2))];
-    writePng(path, im, background);
+    writePng(path, imageOf(img, "to_png"), background);
+  });
+  // 8-bit RGB (H, W, 3) exactly as PNG output holds it, with the legend
+  // drawn when a TF is given (as --legend).
+  m.def("composite_rgb8", [](const StridedArray& img, const std::array<double, 3>& background, const std::string& tfJson,
+                             const std::string& title, double lo, double hi) {
+    const Image im = imageOf(img, "composite_rgb8");
+    auto* rgb = new std::vector<unsigned char>(compositeRgb8(im, background));
+    if (!tfJson.empty()) drawLegend(*rgb, im.width, im.height, parseTransferFunction(tfJson, "transfer function"), title, lo, hi);
+    nb::capsule owner(rgb, [](void* p) noexcept { delete static_cast<std::vector<unsigned char>*>(p); });
+    return nb::ndarray<nb::numpy, unsigned char>(rgb->data(), {size_t(im.height), size_t(im.width), 3}, owner);
+  });
+  // n samples of the TF over [lo, hi]: (n, 4) of r, g, b, opacity.
+  m.def("sample_tf", [](const std::string& tfJson, double lo, double hi, int n) {
+    if (n < 2 || n > 65536) throw nb::value_error("sample_tf: n must lie in [2, 65536]");
+    const TransferFunction tf = parseTransferFunction(tfJson, "transfer function");
+    auto* v = new std::vector<double>(size_t(n) * 4);
+    for (int i = 0; i < n; ++i) {
+      const double s = lo + (hi - lo) * i / (n - 1);
+      const auto c = tf.color(s);
+      for (int k = 0; k < 3; ++k) (*v)[size_t(i) * 4 + size_t(k)] = c[size_t(k)];
+      (*v)[size_t(i) * 4 + 3] = tf.alpha(s);
+    }
+    nb::capsule owner(v, [](void* p) noexcept { delete static_cast<std::vector<double>*>(p); });
+    return nb::ndarray<nb::numpy, double>(v->data(), {size_t(n), 4}, owner);
   });
   m.def("default_threads", [] { return defaultThreadCount(); });
 }

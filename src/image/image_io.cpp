@@ -47,15 +47,7 @@ void writePngRgb(const std::string& path, int w, int h, const std::vector<unsign
 }
 
 void writePng(const std::string& path, const Image& img, const std::array<double, 3>& bg) {
-  std::vector<unsigned char> rgb(size_t(img.width) * size_t(img.height) * 3);
-  for (size_t i = 0; i < size_t(img.width) * size_t(img.height); ++i) {
-    const float* p = &img.rgba[i * 4];
-    for (int c = 0; c < 3; ++c) {
-      double v = p[c] + (1.0 - p[3]) * bg[size_t(c)];
-      rgb[i * 3 + size_t(c)] = (unsigned char)std::lround(std::clamp(v, 0.0, 1.0) * 255.0);
-    }
-  }
-  writePngRgb(path, img.width, img.height, rgb);
+  writePngRgb(path, img.width, img.height, compositeRgb8(img, bg));
 }
 
 void writeNpy(const std::string& path, const Image& img) {

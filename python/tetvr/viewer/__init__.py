@@ -1,0 +1,171 @@
+"""tetvr's interactive viewer: `tetvr view MESH` (or `python -m tetvr.viewer MESH`).
+
+Serves a page on 127.0.0.1 that shows the volume and turns it with the
+mouse; under `mpiexec -n P tetvr view MESH` rank 0 serves and every rank
+renders. See docs/viewer.md.
+"""
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import signal
+import sys
+import threading
+
+__all__ = ["main", "serve"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="tetvr view", description="Interactive volume rendering in the browser: "
+                                "drag to orbit, wheel to zoom, shift- or right-drag to pan, double-click to reset.")
+    p.add_argument("mesh", help="Mesh file (.vtk, .vtu, .pvtu, .off)")
+    p.add_argument("--field", help="Point or cell array shown first (default: the first point array)")
+    p.add_argument("--fields", help="Arrays the page offers, comma-separated (default: all)")
+    p.add_argument("--tf", help="Initial transfer function JSON (tetvr or ParaView preset format)")
+    p.add_argument("--camera", help="Initial camera JSON (VTK conventions)")
+    p.add_argument("--view", default="iso", help="Initial view preset: +x -x +y -y +z -z iso (default: iso)")
+    p.add_argument("--parallel", action="store_true", help="Orthographic projection for the initial view")
+    p.add_argument("--size", default="fit",
+                   help="Image size WxH, or 'fit' for the page's size (default: fit)")
+    p.add_argument("--interactive-ratio", type=int, default=2,
+                   help="While dragging, render at 1/N of the resolution in each direction (default: 2)")
+    p.add_argument("--threads", type=int, help="Threads per rank (default: the CPUs this process may run on)")
+    p.add_argument("--cell-to-point", action="store_true", help="Average cell arrays onto the points")
+    p.add_argument("--merge-points", action="store_true", help="Merge coincident points")
+    p.add_argument("--host", default="127.0.0.1", help="Address to listen on (default: 127.0.0.1, this machine only)")
+    p.add_argument("--port", type=int, default=0, help="Port (default: a free one)")
+    p.add_argument("--no-browser", action="store_true", help="Do not open a browser; only print the URL")
+    return p
+
+
+def _size(text: str):
+    if text == "fit":
+        return None
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise SystemExit(f"tetvr view: error: --size '{text}': expected WxH or fit") from None
+    if not (1 <= w <= 4096 and 1 <= h <= 4096):
+        raise SystemExit(f"tetvr view: error: --size {text}: each side must lie in [1, 4096]")
+    return w, h
+
+
+def _world():
+    """mpi4py's COMM_WORLD when started under mpiexec with more than one rank, else None."""
+    size = int(os.environ.get("OMPI_COMM_WORLD_SIZE", os.environ.get("PMI_SIZE", "1")))
+    if size <= 1:
+        return None
+    try:
+        from mpi4py import MPI
+    except ImportError:
+        raise SystemExit("tetvr view: error: under mpiexec the viewer needs mpi4py (pip install mpi4py)") from None
+    return MPI.COMM_WORLD
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    if args.interactive_ratio < 1 or args.interactive_ratio > 16:
+        print("tetvr view: error: --interactive-ratio must lie in [1, 16]", file=sys.stderr)
+        return 2
+    size = _size(args.size)
+    comm = _world()
+    rank = comm.Get_rank() if comm is not None else 0
+    stopping = threading.Event()
+
+    def on_signal(signum, frame):
+        stopping.set()
+
+    # Followers: SIGINT / SIGTERM (Ctrl-C, or mpiexec ending the job) let the
+    # leader say quit, then end without it.
+    if rank != 0:
+        signal.signal(signal.SIGINT, on_signal)
+        signal.signal(signal.SIGTERM, on_signal)
+    try:
+        return serve(args, size, comm, stopping)
+    except SystemExit:
+        raise
+    except (ValueError, TypeError, FileNotFoundError, OSError) as e:
+        where = f" (rank {rank})" if comm is not None else ""
+        print(f"tetvr view: error: {e}{where}", file=sys.stderr, flush=True)
+        if comm is not None:
+            comm.Abort(2)
+        return 2
+
+
+def serve(args, size, comm, stopping) -> int:
+    from .. import Camera, read
+    from .engine import Engine
+
+    rank = comm.Get_rank() if comm is not None else 0
+    mesh = None
+    error = None
+    initial_tf = initial_camera = None
+    if rank == 0:
+        try:
+            mesh = read(args.mesh, args.field)
+            if args.tf:
+                with open(args.tf) as f:
+                    initial_tf = json.load(f)
+            if args.camera:
+                initial_camera = Camera.load(args.camera).to_dict()
+            if args.view not in ("+x", "-x", "+y", "-y", "+z", "-z", "iso"):
+                raise ValueError(f"unknown view '{args.view}' (expected +x, -x, +y, -y, +z, -z or iso)")
+        except (ValueError, OSError) as e:
+            error = str(e)
+    if comm is not None:
+        error = comm.bcast(error, root=0)
+    if error:
+        if rank == 0:
+            print(f"tetvr view: error: {error}", file=sys.stderr, flush=True)
+        return 2
+    fields = [f for f in args.fields.split(",") if f] if args.fields else None
+    engine = Engine(mesh, comm, threads=args.threads, cell_to_point=args.cell_to_point,
+                    merge_points=args.merge_points, fields=fields)
+    if rank != 0:
+        engine.follow(stopping.is_set)
+        return 0
+    default_field = args.field or engine.fields[0]
+    if default_field not in engine.fields:
+        print(f"tetvr view: error: --field '{default_field}' is not among --fields", file=sys.stderr)
+        engine.stop()
+        return 2
+    return asyncio.run(_serve(args, size, engine, default_field, initial_tf, initial_camera))
+
+
+async def _serve(args, size, engine, default_field, initial_tf, initial_camera) -> int:
+    from aiohttp import web
+
+    from .server import Viewer, make_app
+
+    viewer = Viewer(engine, os.path.basename(args.mesh), default_field, size or (800, 600), args.interactive_ratio,
+                    initial_tf, initial_camera, args.parallel, args.view, fit=size is None)
+    loop = asyncio.get_running_loop()
+    viewer.start(loop)
+    runner = web.AppRunner(make_app(viewer), handle_signals=False, access_log=None)
+    await runner.setup()
+    try:
+        site = web.TCPSite(runner, args.host, args.port)
+        await site.start()
+    except OSError as e:
+        print(f"tetvr view: error: cannot listen on {args.host}:{args.port} ({e.strerror or e})", file=sys.stderr)
+        await runner.cleanup()
+        viewer.stop()
+        return 4
+    port = site._server.sockets[0].getsockname()[1]
+    url = f"http://{args.host}:{port}/"
+    print(f"tetvr view: serving {args.mesh} on {engine.size} rank(s) at {url} (Ctrl-C to stop)", flush=True)
+    if not args.no_browser:
+        import webbrowser
+
+        threading.Thread(target=webbrowser.open, args=(url,), daemon=True).start()
+    done = asyncio.Event()
+    for s in (signal.SIGINT, signal.SIGTERM):
+        loop.add_signal_handler(s, done.set)
+    await done.wait()
+    print("tetvr view: stopping", flush=True)
+    await runner.cleanup()
+    await loop.run_in_executor(None, viewer.stop)
+    print(f"tetvr view: stopped after {viewer.frames} frames", flush=True)
+    return 0
