@@ -3,7 +3,9 @@
 # (build/pyenv), `pip install .` from the repository (scikit-build-core and
 # nanobind from PyPI), then pytest (python/tests: the CLI's --raw bit for
 # bit, numpy, meshio, PyVista, errors, the GIL, Ctrl-C) and the mpi4py test
-# under mpiexec -n 3. Run by `make test`.
+# under mpiexec -n 3; the viewer (tetvr view) in Debian's headless Chromium
+# driven by Playwright (its screenshots in build/test-output/viewer/). Run by
+# `make test`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
@@ -11,7 +13,7 @@ venv=${VENV:-build/pyenv}
 py=${PYTHON:-python3}
 [ -x "$venv/bin/python" ] || "$py" -m venv "$venv"
 pip=("$venv/bin/pip" install -q --disable-pip-version-check)
-"${pip[@]}" numpy pytest meshio pyvista matplotlib
+"${pip[@]}" numpy pytest meshio pyvista matplotlib aiohttp pillow playwright
 # mpi4py built against this machine's Open MPI (the library tetvr links).
 "$venv/bin/python" -c "import mpi4py" 2>/dev/null || "${pip[@]}" --no-binary mpi4py mpi4py
 "${pip[@]}" .

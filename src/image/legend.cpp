@@ -77,7 +77,7 @@ void drawLegend(std::vector<unsigned char>& rgb, int w, int h, const TransferFun
   cv.text(x0 + pad, y, title, s, ink);
   y += textH + pad / 2;
   const int bx = x0 + pad;
-  const double span = hi > lo ? hi - lo : 1.0;
+  const double span = hi > lo && std::isfinite(hi - lo) ? hi - lo : 1.0;
   // Opacity: the area under the curve in the colour, the curve in ink.
   double amax = 0;
   for (int i = 0; i < barW; ++i) amax = std::max(amax, tf.alpha(lo + span * (i + 0.5) / barW));

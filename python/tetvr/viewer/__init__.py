@@ -29,8 +29,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--parallel", action="store_true", help="Orthographic projection for the initial view")
     p.add_argument("--size", default="fit",
                    help="Image size WxH, or 'fit' for the page's size (default: fit)")
-    p.add_argument("--interactive-ratio", type=int, default=2,
-                   help="While dragging, render at 1/N of the resolution in each direction (default: 2)")
+    p.add_argument("--interactive-ratio", type=int, default=None,
+                   help="While dragging, render at 1/N of the resolution in each direction "
+                        "(default: adaptive, to keep each frame within --interactive-ms)")
+    p.add_argument("--interactive-ms", type=float, default=100.0,
+                   help="Render-time budget of an interactive frame, for the adaptive ratio (default: 100)")
     p.add_argument("--threads", type=int, help="Threads per rank (default: the CPUs this process may run on)")
     p.add_argument("--cell-to-point", action="store_true", help="Average cell arrays onto the points")
     p.add_argument("--merge-points", action="store_true", help="Merge coincident points")
@@ -66,8 +69,11 @@ def _world():
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
-    if args.interactive_ratio < 1 or args.interactive_ratio > 16:
+    if args.interactive_ratio is not None and not 1 <= args.interactive_ratio <= 16:
         print("tetvr view: error: --interactive-ratio must lie in [1, 16]", file=sys.stderr)
+        return 2
+    if not 1 <= args.interactive_ms <= 10000:
+        print("tetvr view: error: --interactive-ms must lie in [1, 10000]", file=sys.stderr)
         return 2
     size = _size(args.size)
     comm = _world()
@@ -141,6 +147,7 @@ async def _serve(args, size, engine, default_field, initial_tf, initial_camera) 
 
     viewer = Viewer(engine, os.path.basename(args.mesh), default_field, size or (800, 600), args.interactive_ratio,
                     initial_tf, initial_camera, args.parallel, args.view, fit=size is None)
+    viewer.budget_s = args.interactive_ms / 1000.0
     loop = asyncio.get_running_loop()
     viewer.start(loop)
     runner = web.AppRunner(make_app(viewer), handle_signals=False, access_log=None)

@@ -88,7 +88,9 @@ class Engine:
             top = hi if hi > lo else lo + 1.0
             counts, _ = np.histogram(values, bins=HISTOGRAM_BINS, range=(lo, top)) if values is not None else (
                 np.zeros(HISTOGRAM_BINS, int), None)
-            self.field_info[field] = {"range": [lo, hi], "histogram": counts.tolist(), "bounds": list(r.bounds)}
+            b = r.bounds
+            self.field_info[field] = {"range": [lo, hi], "histogram": counts.tolist(), "bounds": list(b),
+                                      "diagonal": float(np.sqrt((b[1] - b[0]) ** 2 + (b[3] - b[2]) ** 2 + (b[5] - b[4]) ** 2))}
         return self.field_info[field]
 
     def _values(self, field: str):
@@ -101,17 +103,13 @@ class Engine:
         except Exception:  # the histogram is a guide; the renderer has the values
             return None
 
-    def diagonal(self, field: str) -> float:
-        b = self._renderers[field].bounds
-        return float(np.sqrt((b[1] - b[0]) ** 2 + (b[3] - b[2]) ** 2 + (b[5] - b[4]) ** 2))
-
     def preset(self, field: str, view: str, parallel: bool, aspect: float) -> dict:
         return Camera.preset(view, self._renderers[field], parallel, aspect).to_dict()
 
     def resolve_tf(self, field: str, spec) -> dict:
         """A TF as `tetvr render --tf` reads it, from the page's spec (validated here, on the leader)."""
-        lo, hi = self.field_info[field]["range"]
-        return transfer_function(spec, (lo, hi), self.diagonal(field))
+        info = self.field_info[field]
+        return transfer_function(spec, info["range"], info["diagonal"])
 
     def stop(self):
         """Leader: ends every follower's loop."""

@@ -4,8 +4,11 @@ Each tab sends render requests (JSON); the server keeps only each tab's
 newest request, so a render never waits behind stale ones, and one render
 thread serves the tabs in turn (the renderer, and under MPI every rank,
 renders one frame at a time). Frames go back as a JSON header followed by
-the image: JPEG while the user drags (at 1/ratio of the resolution), PNG
-for the full-resolution still frame. Every message is checked; a bad one
+the image: JPEG while the user drags, PNG for the full-resolution still
+frame. The interactive resolution is 1/ratio of the still one in each
+direction: a fixed ratio, or by default one that adapts after every
+interactive frame so that a frame renders within the interactive budget
+(as VTK's desired update rate trades resolution for speed). Every message is checked; a bad one
 gets an error message back and changes nothing.
 """
 from __future__ import annotations
@@ -16,6 +19,7 @@ import itertools
 import json
 import math
 import os
+import sys
 import threading
 import time
 from typing import Optional
@@ -58,14 +62,16 @@ def _points(v, what, cols):
 class Viewer:
     """The server's state: the engine, the tabs, the newest request of each."""
 
-    def __init__(self, engine: Engine, title: str, default_field: str, size, ratio: int, initial_tf=None,
+    def __init__(self, engine: Engine, title: str, default_field: str, size, ratio: Optional[int], initial_tf=None,
                  initial_camera: Optional[dict] = None, parallel: bool = False, view: str = "iso", fit: bool = True):
         self.engine = engine
         self.fit = fit
         self.title = title
         self.default_field = default_field
         self.size = size
-        self.ratio = ratio
+        self.ratio = ratio  # None: adaptive
+        self.scale = float(ratio or 2)  # the interactive frame's divisor of the still size
+        self.budget_s = 0.1
         self.initial_tf = initial_tf
         self.initial_camera = initial_camera
         self.parallel = parallel
@@ -121,8 +127,7 @@ class Viewer:
             raise BadRequest("size: expected [width, height]")
         w, h = (int(_number(v, "size", 1, MAX_SIDE)) for v in size)
         if quality == "interactive":
-            w, h = max(1, w // self.ratio), max(1, h // self.ratio)
-        self.engine.describe(field)
+            w, h = max(1, round(w / self.scale)), max(1, round(h / self.scale))
         try:
             cam = Camera.from_dict(msg["camera"]).to_dict() if isinstance(msg.get("camera"), dict) else None
         except (ValueError, TypeError) as e:
@@ -141,7 +146,7 @@ class Viewer:
         w, h = self.size
         cam = self.initial_camera or self.engine.preset(f, self.view, self.parallel, w / h)
         return {"type": "hello", "title": self.title, "fields": self.engine.fields, "field": f, "size": [w, h],
-                "fit": self.fit, "ratio": self.ratio, "ranks": self.engine.size, "colormaps": self.colormaps, "camera": cam,
+                "fit": self.fit, "ratio": self.ratio or "adaptive", "ranks": self.engine.size, "colormaps": self.colormaps, "camera": cam,
                 "tf": self.engine.resolve_tf(f, self.initial_tf), "field_info": info}
 
     def field_message(self, field: str) -> dict:
@@ -210,14 +215,21 @@ class Viewer:
                     value, ok = e, False
                 self.loop.call_soon_threadsafe(req["done"], ok, value)
                 continue
-            try:
-                cmd = self.check_render(req)
-            except BadRequest as e:
-                self.loop.call_soon_threadsafe(tab.send_error, str(e))
-                continue
+            cmd = req  # checked by handle()
             t0 = time.perf_counter()
-            img = self.engine.run({k: cmd[k] for k in ("op", "field", "camera", "tf", "size")})
+            try:
+                img = self.engine.run({k: cmd[k] for k in ("op", "field", "camera", "tf", "size")})
+            except Exception as e:  # checked requests fail only as a machine can (memory, a lost rank)
+                if self.engine.size > 1:  # the other ranks may be inside the frame: end the job
+                    print(f"tetvr view: error: {e} (rank 0)", file=sys.stderr, flush=True)
+                    self.engine.comm.Abort(3)
+                self.loop.call_soon_threadsafe(tab.send_error, f"render failed: {e}")
+                continue
             t_render = time.perf_counter() - t0
+            if self.ratio is None and cmd["quality"] == "interactive":
+                # Time grows with the pixels, about as 1/scale^2: step towards the budget, gently.
+                step = min(1.25, max(0.8, math.sqrt(t_render / self.budget_s)))
+                self.scale = min(8.0, max(1.0, self.scale * step))
             rgb = _tetvr.composite_rgb8(img, tuple(cmd["tf"].get("background", (1, 1, 1))), "", "", 0.0, 0.0)
             data, fmt = encode(np.asarray(rgb), cmd["quality"] == "still")
             self.frames += 1
@@ -330,7 +342,10 @@ async def handle(viewer: Viewer, tab: Tab, text: str):
     kind = msg["type"]
     try:
         if kind == "render":
-            viewer.submit(tab, msg)  # checked on the render thread, where the engine lives
+            field = msg.get("field", viewer.default_field)
+            if field in viewer.engine.fields and field not in viewer.engine.field_info:
+                await viewer.run_on_render_thread(lambda: viewer.engine.describe(field))  # every rank opens it
+            viewer.submit(tab, viewer.check_render(msg))  # supersedes the tab's older request
         elif kind == "field":
             tab.send_json(await viewer.run_on_render_thread(lambda: viewer.field_message(msg.get("field"))))
         elif kind == "preset":

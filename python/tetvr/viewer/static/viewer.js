@@ -123,7 +123,7 @@ async function onFrame(h, blob) {
   const t0 = state.sentAt.get(h.seq);
   for (const k of state.sentAt.keys()) if (k <= h.seq) state.sentAt.delete(k);
   window.tetvr.frames++;
-  if (t0 !== undefined) window.tetvr.latencies.push({ seq: h.seq, quality: h.quality, ms: now - t0, render_ms: 1000 * h.render_s });
+  if (t0 !== undefined) window.tetvr.latencies.push({ seq: h.seq, quality: h.quality, ms: now - t0, render_ms: 1000 * h.render_s, size: [h.width, h.height] });
   state.frameTimes.push(now);
   while (state.frameTimes.length && now - state.frameTimes[0] > 1000) state.frameTimes.shift();
   if (h.quality === "still") {
