@@ -64,6 +64,10 @@ struct RenderOptions {
 // gathered image): the renderer refuses a size whose estimate exceeds the
 // memory available (MemoryError, with the estimate) before allocating.
 size_t estimateImageBytes(const RenderOptions& options, int ranks, int threads, bool root);
+// What a renderer holds per cell of its part (cells, nodes, k-d tree,
+// projected nodes, bins): before dealing the cells it refuses a part whose
+// estimate plus the image's exceeds the memory available (MemoryError).
+size_t estimateMeshBytes(uint64_t tets);
 // The memory available to this process (Linux MemAvailable), 0 if unknown.
 size_t availableMemoryBytes();
 

@@ -501,4 +501,11 @@ NB_MODULE(_tetvr, m) {
     return nb::ndarray<nb::numpy, double>(v->data(), {size_t(n), 4}, owner);
   });
   m.def("default_threads", [] { return defaultThreadCount(); });
+  // The renderer's memory estimate for a part of `tets` cells and a w x h image (bytes).
+  m.def("estimate_bytes", [](uint64_t tets, int w, int h, int ranks, bool root) {
+    RenderOptions o;
+    o.width = w, o.height = h;
+    return estimateMeshBytes(tets) + estimateImageBytes(o, ranks, 1, root);
+  });
+  m.def("available_memory_bytes", [] { return availableMemoryBytes(); });
 }

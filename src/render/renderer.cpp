@@ -6,6 +6,7 @@
 #include <sched.h>
 
 #include <cstdlib>
+#include <cstdio>
 #include <fstream>
 #include <thread>
 
@@ -65,23 +66,79 @@ size_t estimateImageBytes(const RenderOptions& o, int ranks, int threads, bool r
   return size_t(bytes);
 }
 
+size_t estimateMeshBytes(uint64_t tets) {
+  // What building a renderer and its first frame add per cell held: the
+  // cell's nodes and values, its place in the k-d tree, the projected nodes
+  // and the threads' bins. Measured growth (one rank, 32x32 image so the
+  // image is negligible): Blunt Fin 71, Oxygen Post 90, Blunt Fin x2 80 bytes
+  // per tetrahedron (docs/cli.md); 96 here.
+  return size_t(std::min<double>(double(tets) * 96.0, 1e18));
+}
+
 size_t availableMemoryBytes() {
-  std::ifstream in("/proc/meminfo");
-  std::string key;
-  size_t kb = 0;
-  std::string unit;
-  while (in >> key >> kb >> unit)
-    if (key == "MemAvailable:") return kb * 1024;
-  return 0;
+  // The least of: Linux's MemAvailable, what this process's cgroup (v2) may
+  // still take (a container's or a batch job's limit), and TETVR_MEMORY_LIMIT
+  // (bytes) where set.
+  size_t have = 0;
+  {
+    std::ifstream in("/proc/meminfo");
+    std::string key, unit;
+    size_t kb = 0;
+    while (in >> key >> kb >> unit)
+      if (key == "MemAvailable:") {
+        have = kb * 1024;
+        break;
+      }
+  }
+  auto lower = [&](size_t v) { have = have ? std::min(have, v) : v; };
+  {
+    std::ifstream max("/sys/fs/cgroup/memory.max"), cur("/sys/fs/cgroup/memory.current");
+    std::string limit;
+    size_t used = 0;
+    if (max >> limit && limit != "max" && cur >> used) {
+      const size_t l = std::strtoull(limit.c_str(), nullptr, 10);
+      lower(l > used ? l - used : 1);
+    }
+  }
+  if (const char* env = std::getenv("TETVR_MEMORY_LIMIT"); env && *env) {
+    char* end = nullptr;
+    const unsigned long long v = std::strtoull(env, &end, 10);
+    if (*end != '\0' || v == 0) throw InputError(std::string("TETVR_MEMORY_LIMIT='") + env + "': expected a byte count");
+    lower(size_t(v));
+  }
+  return have;
 }
 
 namespace {
+std::string bytesText(size_t b) {
+  char buf[32];
+  const double v = double(b);
+  if (v >= double(1ull << 30)) std::snprintf(buf, sizeof buf, "%.1f GiB", v / double(1ull << 30));
+  else if (v >= double(1ull << 20)) std::snprintf(buf, sizeof buf, "%.1f MiB", v / double(1ull << 20));
+  else std::snprintf(buf, sizeof buf, "%.0f KiB", std::ceil(v / 1024.0));
+  return buf;
+}
+
 void checkImageMemory(const RenderOptions& o, int ranks, int threads, bool root) {
   const size_t need = estimateImageBytes(o, ranks, threads, root), have = availableMemoryBytes();
   if (have && need > have)
     throw MemoryError("image " + std::to_string(o.width) + "x" + std::to_string(o.height) + " needs about " +
-                      std::to_string(need >> 20) + " MiB per rank (estimate), " + std::to_string(have >> 20) +
-                      " MiB are available");
+                      bytesText(need) + " per rank (estimate), " + bytesText(have) + " are available");
+}
+
+// Before the cells are dealt: this rank's share of them (its own, or 1/P of
+// all when dealt round robin) and the image, against the memory available.
+void checkRunMemory(const MeshPart& p, const RenderOptions& o, Transport& t) {
+  double counts[2] = {double(p.tets.count), double(p.tets.count)};
+  t.allreduceSum({counts, 1});
+  const double share = o.distribution == Distribution::RoundRobin ? counts[0] / t.size() : counts[1];
+  const size_t mesh = estimateMeshBytes(uint64_t(share));
+  const size_t image = estimateImageBytes(o, t.size(), 1, t.rank() == 0), have = availableMemoryBytes();
+  if (have && mesh + image > have)
+    throw MemoryError(std::to_string(uint64_t(share)) + " cells and a " + std::to_string(o.width) + "x" +
+                      std::to_string(o.height) + " image need about " + bytesText(mesh + image) + " on rank " +
+                      std::to_string(t.rank()) + " (estimate: " + bytesText(mesh) + " for the cells), " +
+                      bytesText(have) + " are available");
 }
 }  // namespace
 
@@ -95,6 +152,7 @@ void RendererState::build(const MeshPart& p, const RenderOptions& o, Transport* 
   parallel = t->size() > 1;
   options.validate();
   const double t0 = t->wtime();
+  allOrFail(*t, [&] { checkRunMemory(p, options, *t); });
   partition::Assembled a = partition::assemble(p, options.distribution, *t);
   mesh = std::move(a.mesh);
   route = std::move(a.route);
@@ -112,7 +170,6 @@ void RendererState::build(const MeshPart& p, const RenderOptions& o, Transport* 
   tree = partition::buildKdTree(mesh, options.regions, *t, a.cellIds);
   for (auto& r : tree.regions) bounds.extend(r.cellBounds);
   startThreads();
-  allOrFail(*t, [&] { checkImageMemory(options, t->size(), setup.threads, t->rank() == 0); });
   setup.seconds = t->wtime() - t0;
 }
 

@@ -18,11 +18,12 @@ struct Run {
   std::string out;
 };
 
-Run run(const std::string& args) {
+// `env` goes before the command ("NAME=value ").
+Run run(const std::string& args, const std::string& env = "") {
   static int calls = 0;
   const auto* info = testing::UnitTest::GetInstance()->current_test_info();
   std::string log = tetvr::test::outputPath(std::string("cli.") + info->name() + "." + std::to_string(++calls) + ".log");
-  int st = std::system((std::string(TETVR_CLI) + " " + args + " > " + log + " 2>&1").c_str());
+  int st = std::system((env + std::string(TETVR_CLI) + " " + args + " > " + log + " 2>&1").c_str());
   std::ifstream in(log);
   std::stringstream ss;
   ss << in.rdbuf();
@@ -182,5 +183,9 @@ TEST(Cli, HostileInputsGetClearErrors) {
   std::string unit;
   while (mi >> k >> kb >> unit)
     if (k == "MemAvailable:") avail = kb * 1024;
-  if (avail && avail < (size_t(150) << 30)) expect(run("render " + post + " --size 32768x32768 --out ''"), 3, "(estimate)");
+  if (avail && avail < (size_t(150) << 30)) expect(run("render " + post + " --size 32768x32768 --out ''"), 3, "32768x32768 image need about");
+  // A mesh over the memory limit (TETVR_MEMORY_LIMIT, as a job's limit would
+  // be): refused before its cells are dealt, with the estimate; a bad limit is bad input.
+  expect(run("render " + post + " --size 16x16 --out ''", "TETVR_MEMORY_LIMIT=500000 "), 3, "8750 cells and a 16x16 image need about");
+  expect(run("render " + post + " --size 16x16 --out ''", "TETVR_MEMORY_LIMIT=lots "), 2, "TETVR_MEMORY_LIMIT='lots'");
 }
