@@ -95,17 +95,20 @@ add_test(NAME mpi.write_error.np3
 set_tests_properties(mpi.write_error.np3 PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT "${TETVR_MPI_ENV}"
                      PASS_REGULAR_EXPRESSION "frame_000.png: cannot write PNG")
 # One rank failing at each stage (read, distribute, a frame while the others
-# are in it): one message naming the rank, every rank ends, exit 2.
-foreach(stage read:1 distribute:2 frame:1 frame:0)
+# are in it, the gather while the others are in it): one message naming the
+# rank, every rank ends, exit 2. (The write stage: mpi.write_error above.)
+foreach(stage read:1 distribute:2 frame:1 frame:0 gather:2 gather:0)
   string(REPLACE ":" "_rank" name ${stage})
-  add_test(NAME mpi.fail_at.${name}.np3
-           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_cli> render
-                   ${PROJECT_SOURCE_DIR}/../shared/data/vtk_post_small/post.vtk --view +x,iso,+y --size 32x32 --no-table --out "")
   string(REGEX REPLACE ":.*" "" s ${stage})
   string(REGEX REPLACE ".*:" "" r ${stage})
+  add_test(NAME mpi.fail_at.${name}.np3
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/expect_failure.sh
+                   "tetvr: error: injected failure at ${s} \\(TETVR_FAIL_AT\\) \\(rank ${r}\\)"
+                   ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_cli> render
+                   ${PROJECT_SOURCE_DIR}/../shared/data/vtk_post_small/post.vtk --view +x,iso,+y --size 32x32 --no-table --out "")
   set_tests_properties(mpi.fail_at.${name}.np3 PROPERTIES LABELS mpi TIMEOUT 60
                        ENVIRONMENT "${TETVR_MPI_ENV};TETVR_FAIL_AT=${stage}"
-                       PASS_REGULAR_EXPRESSION "tetvr: error: injected failure at ${s} \\(TETVR_FAIL_AT\\) \\(rank ${r}\\)")
+                       PASS_REGULAR_EXPRESSION "expect_failure: passed")
 endforeach()
 add_test(NAME mpi.killed_rank
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/killed_rank.sh $<TARGET_FILE:tetvr_cli> ${MPIEXEC_EXECUTABLE}

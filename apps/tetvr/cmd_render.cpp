@@ -58,18 +58,9 @@ std::string flagMessage(std::string msg) {
   return msg;
 }
 
-// A test's fault injection: TETVR_FAIL_AT=STAGE:RANK makes that rank fail
-// at that stage (read, distribute, frame: before the second frame, the
-// others already in it), as a broken piece or an allocation could; the
-// tests assert that every rank ends with one message, no hang.
-void failAt(const char* stage, Transport& world) {
-  static const char* spec = std::getenv("TETVR_FAIL_AT");
-  if (!spec) return;
-  const std::string s = spec;
-  const auto colon = s.find(':');
-  if (s.substr(0, colon) == stage && colon != std::string::npos && std::atoi(s.c_str() + colon + 1) == world.rank())
-    throw InputError(std::string("injected failure at ") + stage + " (TETVR_FAIL_AT)");
-}
+// A test's fault injection (tetvr::failPoint): read, distribute, frame
+// (before the second frame, the others already in it).
+void failAt(const char* stage, Transport& world) { failPoint(stage, world.rank()); }
 
 // Refuses outputs that would overwrite an input or each other (the same
 // file by any spelling of its path).

@@ -73,6 +73,13 @@ class SharedMemoryError : public MemoryError, public SharedError {
   using MemoryError::MemoryError;
 };
 
+// Fault injection for the tests that show a failing rank ends the job:
+// with TETVR_FAIL_AT=STAGE:RANK in the environment, that rank throws an
+// InputError ("injected failure at STAGE") at that stage. Stages: read,
+// distribute, frame (the CLI), gather (inside the renderer, the other
+// ranks already in the gather). Costs one getenv per process.
+void failPoint(const char* stage, int rank);
+
 // A render stopped by its cancel flag (Renderer::setCancelFlag).
 class Cancelled : public std::runtime_error {
  public:

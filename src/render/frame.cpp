@@ -355,6 +355,7 @@ void Frame::collect(FrameStats& st) {
 }
 
 Image Frame::gather(FrameStats& st) {
+  failPoint("gather", m_r.t->rank());
   Image img;
   if (!m_r.parallel) {
     img = Image(m_W, m_H);

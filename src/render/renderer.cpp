@@ -66,6 +66,15 @@ size_t estimateImageBytes(const RenderOptions& o, int ranks, int threads, bool r
   return size_t(bytes);
 }
 
+void failPoint(const char* stage, int rank) {
+  static const char* spec = std::getenv("TETVR_FAIL_AT");
+  if (!spec) return;
+  const std::string s = spec;
+  const auto colon = s.find(':');
+  if (colon != std::string::npos && s.compare(0, colon, stage) == 0 && std::atoi(s.c_str() + colon + 1) == rank)
+    throw InputError(std::string("injected failure at ") + stage + " (TETVR_FAIL_AT)");
+}
+
 size_t estimateMeshBytes(uint64_t tets) {
   // What building a renderer and its first frame add per cell held: the
   // cell's nodes and values, its place in the k-d tree, the projected nodes
