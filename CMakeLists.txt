@@ -5,10 +5,12 @@ option(TETVR_BUILD_TESTS "Build the tests" ON)
 option(TETVR_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
 option(TETVR_TSAN "Build with ThreadSanitizer" OFF)
 option(TETVR_FUZZ "Build the libFuzzer harnesses (clang; ASan + UBSan on everything)" OFF)
-# The scan converter takes four pixels at a time in AVX lanes where the CPU it
-# is built for has AVX2, two (SSE2) otherwise. OFF for binaries that must run
-# on other CPUs than the one building them.
-option(TETVR_NATIVE "Build for this machine's CPU (-march=native)" ON)
+# One binary for every CPU of the architecture: the library is built for its
+# baseline (x86-64: SSE2) and the span kernels once per instruction set
+# (SSE2, AVX2, AVX-512F), chosen at run time (src/render/span_dispatch.cpp).
+# ON builds everything for this machine's CPU instead (-march=native, one
+# span kernel: it will not run on older CPUs).
+option(TETVR_NATIVE "Build for this machine's CPU only (-march=native)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

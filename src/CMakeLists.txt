@@ -4,8 +4,42 @@
 file(GLOB TETVR_SOURCES CONFIGURE_DEPENDS
   io/*.cpp mesh/*.cpp transfer/*.cpp view/*.cpp partition/*.cpp render/*.cpp
   comm/*.cpp image/*.cpp stats/*.cpp)
-list(REMOVE_ITEM TETVR_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/comm/mpi_transport.cpp)
-add_library(tetvr STATIC ${TETVR_SOURCES})
+list(REMOVE_ITEM TETVR_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/comm/mpi_transport.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/render/span_kernel.cpp)
+
+# The span kernels (render/span_kernel.cpp), built once per instruction set,
+# each in its own namespace (TETVR_ISA_NS) with its own flags; the renderer
+# picks one at run time (render/span_dispatch.cpp). The rest of the library
+# is built for the baseline of the target (x86-64: SSE2), so one binary runs
+# on any CPU of the architecture.
+set(TETVR_SPAN_OBJECTS)
+function(tetvr_span_kernel isa fn flags)
+  add_library(tetvr_span_${isa} OBJECT render/span_kernel.cpp)
+  target_include_directories(tetvr_span_${isa} PRIVATE ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(tetvr_span_${isa} PRIVATE nlohmann_json::nlohmann_json tetvr_warnings tetvr_fp)
+  target_compile_definitions(tetvr_span_${isa} PRIVATE TETVR_ISA_NS=${isa} TETVR_SPAN_KERNEL=${fn} ${ARGN})
+  target_compile_options(tetvr_span_${isa} PRIVATE ${flags})
+  set_target_properties(tetvr_span_${isa} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  set(TETVR_SPAN_OBJECTS ${TETVR_SPAN_OBJECTS} $<TARGET_OBJECTS:tetvr_span_${isa}> PARENT_SCOPE)
+endfunction()
+tetvr_span_kernel(base spanKernelSse2 "" TETVR_SPAN_SCALAR=spanKernelScalar)
+set(TETVR_SPAN_DEFS)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND NOT TETVR_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-mavx2 TETVR_HAVE_MAVX2)
+  check_cxx_compiler_flag(-mavx512f TETVR_HAVE_MAVX512F)
+  if(TETVR_HAVE_MAVX2)
+    tetvr_span_kernel(avx2 spanKernelAvx2 "-mavx2")
+    list(APPEND TETVR_SPAN_DEFS TETVR_HAVE_AVX2)
+  endif()
+  if(TETVR_HAVE_MAVX512F)
+    # (GCC 12 warns inside its own AVX-512 headers: _mm512_cvtpd_ps.)
+    tetvr_span_kernel(avx512 spanKernelAvx512 "-mavx512f;-Wno-uninitialized;-Wno-maybe-uninitialized")
+    list(APPEND TETVR_SPAN_DEFS TETVR_HAVE_AVX512)
+  endif()
+endif()
+add_library(tetvr STATIC ${TETVR_SOURCES} ${TETVR_SPAN_OBJECTS})
+target_compile_definitions(tetvr PRIVATE ${TETVR_SPAN_DEFS})
 target_include_directories(tetvr
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -24,6 +24,15 @@ target_link_libraries(tetvr_regression_tests PRIVATE tetvr tetvr_reference GTest
 target_compile_definitions(tetvr_regression_tests PRIVATE ${TEST_DEFS})
 add_dependencies(tetvr_regression_tests tetvr_cli)
 gtest_discover_tests(tetvr_regression_tests PROPERTIES LABELS regression DISCOVERY_TIMEOUT 60)
+# docs/cli.md and every subcommand's --help name the same options.
+add_test(NAME cli.docs_match_help COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-cli-docs.sh $<TARGET_FILE:tetvr_cli>
+                                          ${PROJECT_SOURCE_DIR}/docs/cli.md)
+set_tests_properties(cli.docs_match_help PROPERTIES LABELS regression PASS_REGULAR_EXPRESSION "check-cli-docs: passed")
+# One binary for every x86-64 CPU: no AVX instruction outside the AVX span kernels.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND NOT TETVR_NATIVE)
+  add_test(NAME isa.no_avx_outside_the_kernels COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-isa.sh $<TARGET_FILE:tetvr_cli>)
+  set_tests_properties(isa.no_avx_outside_the_kernels PROPERTIES LABELS regression PASS_REGULAR_EXPRESSION "check-isa: passed")
+endif()
 
 # Tests at several rank counts, oversubscribed on a small machine.
 add_executable(tetvr_mpi_check mpi/mpi_image_check.cpp)

@@ -52,7 +52,7 @@ std::string flagMessage(std::string msg) {
       {"regions", "--regions"},           {"buffer depth", "--buffer-depth"},         {"buffers", "--buffers"},
       {"poll interval", "--poll-interval"}, {"sync interval", "--sync-interval"},     {"interleave", "--interleave"},
       {"early termination", "--early-termination"}, {"image size", "--size"}, {"threads", "--threads"},
-      {"band rows", "--band-rows"}};
+      {"band rows", "--band-rows"}, {"simd", "--simd"}};
   for (auto [lib, flag] : kFlags)
     if (msg.rfind(lib, 0) == 0) return flag + msg.substr(std::string(lib).size());
   return msg;
@@ -110,7 +110,7 @@ void addRender(CLI::App& app) {
   struct Opts {
     std::vector<std::string> meshes;
     std::string field, tf, camera, view = "iso", size = "512x512", out = "tetvr.png", raw, stats;
-    std::string interleave = "scanline", distribution = "auto";
+    std::string interleave = "scanline", distribution = "auto", simd = "auto";
     double zoom = 1.0, early = 0.999999;
     bool parallel = false, mergePoints = false, tfRescale = false, table = true, cellToPoint = false, legend = false;
     int regions = 64, depth = -1, buffers = 2, poll = 16, sync = 1000, orbit = 0, threads = 0, bandRows = 0;
@@ -153,6 +153,9 @@ void addRender(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--threads", o->threads,
                   "Threads per rank (default: $TETVR_THREADS, else the CPUs this process may run on)");
+  cmd->add_option("--simd", o->simd,
+                  "Span kernels' instruction set: auto, scalar, sse2, avx2, avx512 (the same image on every one)")
+      ->capture_default_str();
   cmd->add_option("--band-rows", o->bandRows, "Image rows per thread band (default: about 8 bands per thread, 4-64 rows)");
   cmd->add_flag("!--no-table", o->table, "Do not print the per-component time table at the end");
   cmd->callback([o] {
@@ -172,6 +175,7 @@ void addRender(CLI::App& app) {
       ropt.threads = o->threads, ropt.bandRows = o->bandRows;
       try {
         ropt.interleave = parseInterleave(o->interleave);
+        ropt.simd = parseSimdPath(o->simd);
         ropt.validate();
       } catch (const InputError& e) {
         throw InputError(flagMessage(e.what()));

@@ -33,6 +33,18 @@ enum class Interleave : uint8_t { Scanline, Pixel };
 const char* interleaveName(Interleave i);       // "scanline", "pixel"
 Interleave parseInterleave(const std::string&);  // throws InputError
 
+// The instruction set of the span kernels (the segments of a row of pixels,
+// the hot loop): Auto takes the best this CPU has (AVX2, else SSE2 on
+// x86-64; the scalar kernel elsewhere). Every path gives the same image, bit
+// for bit: one lane's operations are the same at every width.
+enum class SimdPath : uint8_t { Auto, Scalar, SSE2, AVX2, AVX512 };
+const char* simdPathName(SimdPath p);           // "auto", "scalar", "sse2", "avx2", "avx512"
+SimdPath parseSimdPath(const std::string& s);   // throws InputError
+// The paths this build and this CPU can run (Scalar first, Auto not listed).
+std::vector<SimdPath> availableSimdPaths();
+// Auto resolved for this CPU; a path it cannot run is an InputError naming those it can.
+SimdPath resolveSimdPath(SimdPath p);
+
 struct RenderOptions {
   int width = 512, height = 512;
   int regions = 64;                    // k-d tree regions
@@ -48,6 +60,7 @@ struct RenderOptions {
   // bandRowsFor); the image does not depend on either.
   int threads = 0;
   int bandRows = 0;
+  SimdPath simd = SimdPath::Auto;     // the span kernels' instruction set
 
   // Throws InputError naming the setting (in the library's terms) if any is out of range.
   void validate() const;
@@ -139,6 +152,7 @@ struct SetupStats {
   int threads = 1;              // threads per rank
   int bandRows = 0;             // rows per band (0: one thread draws every row)
   std::string threadNote;       // why fewer threads than asked for, if so
+  SimdPath simd = SimdPath::Auto;  // the span kernels' instruction set, resolved
 };
 
 class Renderer {

@@ -143,6 +143,7 @@ RenderOptions optionsFrom(const nb::dict& d) {
     else if (k == "sync_interval") o.syncInterval = i();
     else if (k == "threads") o.threads = i();
     else if (k == "band_rows") o.bandRows = i();
+    else if (k == "simd") o.simd = parseSimdPath(nb::cast<std::string>(value));
     else throw nb::type_error(("unknown render option '" + k + "'").c_str());
   }
   o.validate();
@@ -444,6 +445,7 @@ NB_MODULE(_tetvr, m) {
         d["seconds"] = s.seconds, d["input_cells"] = s.inputCells, d["cells"] = s.cells, d["nodes"] = s.nodes;
         d["zero_volume"] = s.zeroVolume, d["inverted"] = s.inverted, d["total_cells"] = s.totalCells;
         d["threads"] = s.threads, d["band_rows"] = s.bandRows, d["thread_note"] = s.threadNote;
+        d["simd"] = simdPathName(s.simd);
         return d;
       });
 

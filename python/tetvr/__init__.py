@@ -375,7 +375,7 @@ class Image(np.ndarray):
 
 
 _OPTION_NAMES = ("regions", "early_termination", "interleave", "distribution", "buffer_depth", "buffers",
-                 "poll_interval", "sync_interval", "band_rows")
+                 "poll_interval", "sync_interval", "band_rows", "simd")
 
 
 class Renderer:

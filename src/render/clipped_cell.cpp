@@ -248,7 +248,7 @@ void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, 
       double hF, hsF, hB, hsB;
       faceValues(faces[size_t(fi)], int(x), int(y), hF, hsF);
       faceValues(faces[size_t(bi)], int(x), int(y), hB, hsB);
-      emitSegment(f, int(x), int(y), hF, hsF, hB, hsB, -1, sink, dummy);
+      emitPixelValues(f, int(x), int(y), hF, hsF, hB, hsB, -1, sink, dummy);
     }
 }
 

@@ -14,6 +14,7 @@ Frame::Frame(RendererState& r, const Camera& camera, const TransferFunction& tf)
       m_me(r.t->rank()),
       m_view(camera, m_W, m_H, r.bounds),
       m_pre(tf),
+      m_spans(spanContext(m_view, m_pre)),
       m_part(m_W, m_H, m_P, m_me, r.options.interleave) {}
 
 Image Frame::run(FrameStats& st) {
@@ -100,7 +101,7 @@ void Frame::bin(int thread) {
   std::vector<uint32_t>* out = &m_r.bins[size_t(thread) * T];
   for (size_t u = 0; u < T; ++u) out[u].clear();
   Work& w = m_work[size_t(thread)];
-  const FrameContext fc{&m_view, m_r.mesh.nodes.data(), m_r.proj.data(), m_r.behind.data(), &m_pre};
+  const FrameContext fc{&m_view, m_r.mesh.nodes.data(), m_r.proj.data(), m_r.behind.data(), &m_pre, m_r.span, &m_spans};
   const RowBands& rows = m_r.lanes[0].rows;  // every thread's bands have this height and count
   const int h = rows.height;
   uint64_t at = 0;  // visible cells before the current region
@@ -159,14 +160,13 @@ void Frame::scan(Lane& lane, Work& w) {
   const partition::KdTree& tree = m_r.tree;
   const std::vector<Cell>& cells = m_r.mesh.cells;
   const float* cellValue = m_r.mesh.cellScalars.empty() ? nullptr : m_r.mesh.cellScalars.data();
-  const FrameContext fc{&m_view, m_r.mesh.nodes.data(), m_r.proj.data(), m_r.behind.data(), &m_pre};
+  const FrameContext fc{&m_view, m_r.mesh.nodes.data(), m_r.proj.data(), m_r.behind.data(), &m_pre, m_r.span, &m_spans};
   ScanCounters& sc = w.counters;
   tl.to(Component::Misc);
 
   if (!ex) {
     // One rank: the serial order is the order of the scan; every segment is
-    // merged as it is made (no queue: 4-7% faster per frame than merging
-    // each block's segments after the block).
+    // merged as it is made (no queue; docs/performance.md).
     auto sink = [&](uint32_t x, uint32_t y, float zin, float zout, const float* c) {
       store.insert(part.local(x, y), zin, zout, c[0], c[1], c[2], c[3]);
     };

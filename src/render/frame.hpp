@@ -4,8 +4,7 @@
 //              in visiting order, culls them and deals each to the threads
 //              whose rows its screen box touches (every thread for a cell
 //              crossing the near plane); so no thread walks every cell
-//              (measured: walking and culling all cells costs a thread 8-10
-//              ms per frame on Oxygen Post, docs/parallel.md);
+//              (what that would cost: docs/parallel.md);
 //   scan       each thread scan-converts the visible regions' cells for its
 //              rows, merges its own pixels' segments and routes the others'
 //              into its exchange, polling and meeting the checkpoints;
@@ -54,6 +53,7 @@ class Frame {
   const int m_W, m_H, m_P, m_me;
   view::ViewTransform m_view;
   transfer::PreIntegrator m_pre;
+  SpanContext m_spans;
   ImagePartition m_part;  // this rank's pixels (all rows)
   std::vector<int> m_order;
   std::vector<int> m_visible;  // the regions in view order that may be visible

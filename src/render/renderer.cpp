@@ -59,8 +59,7 @@ size_t estimateImageBytes(const RenderOptions& o, int ranks, int threads, bool r
   // Per owned pixel: its store head (16 bytes; the threads split the pixels,
   // so together their stores hold each once), about one run (24) and the
   // composited RGBA (16); on rank 0 the image (16) and, over several ranks,
-  // the gathered pixels (16). Measured at one rank: 70 bytes a pixel of peak
-  // growth from 1024^2 to 4096^2 (docs/cli.md), against 72 here.
+  // the gathered pixels (16). Against the measured peak: docs/cli.md.
   const double bytes = owned * (16.0 + 24.0 + 16.0) + (root ? pixels * (ranks > 1 ? 32.0 : 16.0) : 0.0);
   (void)threads;
   return size_t(bytes);
@@ -78,9 +77,8 @@ void failPoint(const char* stage, int rank) {
 size_t estimateMeshBytes(uint64_t tets) {
   // What building a renderer and its first frame add per cell held: the
   // cell's nodes and values, its place in the k-d tree, the projected nodes
-  // and the threads' bins. Measured growth (one rank, 32x32 image so the
-  // image is negligible): Blunt Fin 71, Oxygen Post 90, Blunt Fin x2 80 bytes
-  // per tetrahedron (docs/cli.md); 96 here.
+  // and the threads' bins, with a margin over the measured growth
+  // (docs/cli.md, bench/memory_estimate.py).
   return size_t(std::min<double>(double(tets) * 96.0, 1e18));
 }
 
@@ -160,6 +158,8 @@ void RendererState::build(const MeshPart& p, const RenderOptions& o, Transport* 
   t = transport ? transport : &serial;
   parallel = t->size() > 1;
   options.validate();
+  setup.simd = resolveSimdPath(options.simd);  // (an InputError on every rank alike for a path the CPU lacks)
+  span = spanKernel(setup.simd);
   const double t0 = t->wtime();
   allOrFail(*t, [&] { checkRunMemory(p, options, *t); });
   partition::Assembled a = partition::assemble(p, options.distribution, *t);

@@ -13,6 +13,7 @@
 #include "render/ordered_merge.hpp"
 #include "render/row_bands.hpp"
 #include "render/segment_store.hpp"
+#include "render/span_kernel.hpp"
 #include "render/worker_pool.hpp"
 #include "tetvr/renderer.hpp"
 #include "view/view_transform.hpp"
@@ -39,6 +40,7 @@ struct RendererState {
   partition::KdTree tree;
   partition::ScalarRoute route;
   SetupStats setup;
+  SpanKernel span = nullptr;  // the span kernel of options.simd (resolved in build)
   Bounds bounds;
   std::vector<view::ProjectedNode> proj;
   std::vector<uint8_t> behind;

@@ -25,7 +25,8 @@ ScaleModel::ScaleModel(const TetMesh& mesh, const Camera& camera, const Transfer
   std::vector<uint8_t> behind;
   vt.project(mesh.nodes, proj, behind);
   transfer::PreIntegrator pre(tf);
-  FrameContext fc{&vt, mesh.nodes.data(), proj.data(), behind.data(), &pre};
+  const render::SpanContext spans = render::spanContext(vt, pre);
+  FrameContext fc{&vt, mesh.nodes.data(), proj.data(), behind.data(), &pre, render::spanKernel(resolveSimdPath(SimdPath::Auto)), &spans};
   ScanCounters k;
   std::vector<RaySegment> scratch;
   uint32_t current = 0;

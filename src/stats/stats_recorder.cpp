@@ -89,6 +89,7 @@ nlohmann::json settingsJson(const RenderOptions& o, int ranks, const SetupStats*
   return {{"image", {o.width, o.height}},
           {"threads", setup ? setup->threads : o.threads},
           {"band_rows", setup ? setup->bandRows : o.bandRows},
+          {"simd", simdPathName(setup ? setup->simd : o.simd)},
           {"regions", o.regions},
           {"interleave", interleaveName(o.interleave)},
           {"distribution", o.distribution == Distribution::AsGiven ? "as_given" : "round_robin"},

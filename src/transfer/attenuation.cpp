@@ -109,7 +109,7 @@ const SmallDepth kSmall;
 Attenuation attenuationThick(double a, double b) {
   const double m = 0.5 * (a + b);
   if (a <= 0.125 && b <= 0.125) {
-    double P = smallP<kSmallOrder>(a, b), A = smallA<10>(m);
+    double P = poly::smallP<kSmallOrder>(a, b), A = poly::smallA<10>(m);
     return {P, A - P, A};
   }
   const double zeta = std::exp(-m);

@@ -8,11 +8,7 @@
 //   zeta = exp(-(a + b) / 2),  psi = integral_0^1 T(u) du.
 // attenuation() returns P = 1 - psi, Q = psi - zeta and A, each to ~1e-13.
 #pragma once
-#if defined(__AVX2__)
-#include <immintrin.h>
-#elif defined(__SSE2__)
-#include <emmintrin.h>
-#endif
+#include "simd/pack.hpp"
 
 namespace tetvr::transfer {
 
@@ -37,58 +33,15 @@ struct SmallDepth {
   SmallDepth();
 };
 extern const SmallDepth kSmall;
+Attenuation attenuationThick(double a, double b);
+}  // namespace detail
 
-#if defined(__SSE2__)
-// Doubles in SIMD lanes with double's arithmetic, so that the polynomials
-// below are written once and evaluate one segment (T = double), two
-// (T = Lanes, SSE2) or four (T = Lanes4, AVX) with the same operations,
-// hence the same bits per lane.
-template <int W>
-struct Simd;  // W lanes: the vector type and its four operations
-template <>
-struct Simd<2> {
-  using V = __m128d;
-  static V set1(double x) { return _mm_set1_pd(x); }
-  static V add(V x, V y) { return _mm_add_pd(x, y); }
-  static V sub(V x, V y) { return _mm_sub_pd(x, y); }
-  static V mul(V x, V y) { return _mm_mul_pd(x, y); }
-};
-#if defined(__AVX2__)
-template <>
-struct Simd<4> {
-  using V = __m256d;
-  static V set1(double x) { return _mm256_set1_pd(x); }
-  static V add(V x, V y) { return _mm256_add_pd(x, y); }
-  static V sub(V x, V y) { return _mm256_sub_pd(x, y); }
-  static V mul(V x, V y) { return _mm256_mul_pd(x, y); }
-};
-#endif
-template <int W>
-struct LanesOf {
-  using S = Simd<W>;
-  typename S::V v;
-  explicit LanesOf(double x) : v(S::set1(x)) {}
-  explicit LanesOf(typename S::V x) : v(x) {}
-};
-template <int W>
-inline LanesOf<W> operator+(LanesOf<W> x, LanesOf<W> y) { return LanesOf<W>(Simd<W>::add(x.v, y.v)); }
-template <int W>
-inline LanesOf<W> operator-(LanesOf<W> x, LanesOf<W> y) { return LanesOf<W>(Simd<W>::sub(x.v, y.v)); }
-template <int W>
-inline LanesOf<W> operator*(LanesOf<W> x, LanesOf<W> y) { return LanesOf<W>(Simd<W>::mul(x.v, y.v)); }
-template <int W>
-inline LanesOf<W> operator+(LanesOf<W> x, double y) { return x + LanesOf<W>(y); }
-template <int W>
-inline LanesOf<W> operator-(double x, LanesOf<W> y) { return LanesOf<W>(x) - y; }
-template <int W>
-inline LanesOf<W> operator*(double x, LanesOf<W> y) { return LanesOf<W>(x) * y; }
-template <int W>
-inline LanesOf<W> operator*(LanesOf<W> x, double y) { return x * LanesOf<W>(y); }
-using Lanes = LanesOf<2>;
-#if defined(__AVX2__)
-using Lanes4 = LanesOf<4>;
-#endif
-#endif
+// The polynomials are written once over T: double, or simd::Pack<W> (W
+// segments in lanes, each with the same operations, hence the same bits).
+// (In the instruction set's namespace: see simd/pack.hpp.)
+inline namespace TETVR_ISA_NS {
+namespace poly {
+using detail::kSmall;
 
 // P(a, b) by Horner in a, truncated at total order N (error below
 // max(a, b)^(N+1) / ((N+1)! (N+2))).
@@ -144,8 +97,7 @@ inline void tierPA(int tier, T a, T b, T& P, T& A) {
     P = smallP<8>(a, b), A = smallA<10>(m);
   }
 }
-Attenuation attenuationThick(double a, double b);
-}  // namespace detail
+}  // namespace poly
 
 // Inline: thin segments (the common case) are two short polynomials, exact to
 // ~1e-14 with no cancellation (three tiers of length by optical depth);
@@ -153,51 +105,46 @@ Attenuation attenuationThick(double a, double b);
 inline Attenuation attenuation(double a, double b) {
   if (a < 0) a = 0;
   if (b < 0) b = 0;
-  const int tier = detail::polynomialTier(a > b ? a : b);
+  const int tier = poly::polynomialTier(a > b ? a : b);
   if (!tier) return detail::attenuationThick(a, b);
   double P, A;
-  detail::tierPA(tier, a, b, P, A);
+  poly::tierPA(tier, a, b, P, A);
   return {P, A - P, A};
 }
-#if defined(__SSE2__)
-// attenuation() for two segments in lanes, each lane with its own tier, when
-// both lie within the polynomial tiers; false otherwise (then take
-// attenuation() per segment).
-inline bool attenuation2(detail::Lanes a, detail::Lanes b, detail::Lanes& P, detail::Lanes& Q, detail::Lanes& A) {
-  const __m128d zero = _mm_setzero_pd();
-  a.v = _mm_and_pd(a.v, _mm_cmpge_pd(a.v, zero));  // negative depths (rounding) count as zero
-  b.v = _mm_and_pd(b.v, _mm_cmpge_pd(b.v, zero));
-  alignas(16) double mx[2];
-  _mm_store_pd(mx, _mm_max_pd(a.v, b.v));
-  const int t0 = detail::polynomialTier(mx[0]), t1 = detail::polynomialTier(mx[1]);
-  if (!t0 || !t1) return false;
-  detail::tierPA(t0, a, b, P, A);
-  if (t1 != t0) {  // lane 1 from its own tier
-    detail::Lanes P1(0.0), A1(0.0);
-    detail::tierPA(t1, a, b, P1, A1);
-    P.v = _mm_move_sd(P1.v, P.v), A.v = _mm_move_sd(A1.v, A.v);  // (lane 0 of the first, lane 1 of the second)
+// attenuation() for W segments in lanes, each lane with its own tier (so
+// the same bits as attenuation() per segment), when every lane lies within
+// the polynomial tiers; false otherwise (then take attenuation() per
+// segment).
+template <int W>
+inline bool attenuationLanes(simd::Pack<W> a, simd::Pack<W> b, simd::Pack<W>& P, simd::Pack<W>& Q, simd::Pack<W>& A) {
+  using T = simd::Pack<W>;
+  constexpr unsigned all = (1u << W) - 1;
+  const T zero(0.0);
+  a = select(a >= zero, a, zero);  // negative depths (rounding) count as zero
+  b = select(b >= zero, b, zero);
+  const T mx = max(a, b);
+  if ((mx <= T(kMidDepth)).bits() != all) return false;
+  const auto thin = mx <= T(kThinDepth), small = mx <= T(kSmallDepth);
+  const unsigned tier1 = thin.bits(), tier2 = small.bits();
+  if (tier1 == all) {
+    poly::tierPA(1, a, b, P, A);
+  } else {
+    poly::tierPA(tier2 == all ? 2 : 3, a, b, P, A);
+    T Pt(0.0), At(0.0);
+    if (tier2 != all && tier2) {  // the lanes of tier 2 from their own tier
+      poly::tierPA(2, a, b, Pt, At);
+      P = select(small, Pt, P), A = select(small, At, A);
+    }
+    if (tier1) {
+      poly::tierPA(1, a, b, Pt, At);
+      P = select(thin, Pt, P), A = select(thin, At, A);
+    }
   }
   Q = A - P;
   return true;
 }
-#endif
-#if defined(__AVX2__)
-// attenuation() for four segments in AVX lanes, all with the tier of the
-// deepest (a longer polynomial is never less exact); false if that one needs
-// the closed forms.
-inline bool attenuation4(detail::Lanes4 a, detail::Lanes4 b, detail::Lanes4& P, detail::Lanes4& Q, detail::Lanes4& A) {
-  const __m256d zero = _mm256_setzero_pd();
-  a.v = _mm256_and_pd(a.v, _mm256_cmp_pd(a.v, zero, _CMP_GE_OQ));  // negative depths (rounding) count as zero
-  b.v = _mm256_and_pd(b.v, _mm256_cmp_pd(b.v, zero, _CMP_GE_OQ));
-  const __m256d mx = _mm256_max_pd(a.v, b.v);
-  const __m128d m2 = _mm_max_pd(_mm256_castpd256_pd128(mx), _mm256_extractf128_pd(mx, 1));
-  const int tier = detail::polynomialTier(_mm_cvtsd_f64(_mm_max_sd(m2, _mm_unpackhi_pd(m2, m2))));
-  if (!tier) return false;
-  detail::tierPA(tier, a, b, P, A);
-  Q = A - P;
-  return true;
-}
-#endif
+
+}  // inline namespace TETVR_ISA_NS
 
 // Scaled complementary error function exp(x^2) erfc(x) and Dawson's integral
 // exp(-x^2) * integral_0^x exp(t^2) dt, for x >= 0.

@@ -46,15 +46,12 @@ PreIntegrator::PreIntegrator(const TransferFunction& tf) {
   if (span > 0)
     for (int b = 1; b + 2 <= nbins; ++b)
       if (m_bins[size_t(b - 1)] == m_bins[size_t(b + 2)]) m_clean[size_t(b)] = m_bins[size_t(b - 1)];
-  // The intervals' coefficients in lanes, once (not per cell).
-  for (const Interval& iv : m_intervals) {
-#if defined(__SSE2__)
-    m_lanes2.push_back(broadcast<2>(iv));
-#endif
-#if defined(__AVX2__)
-    m_lanes4.push_back(broadcast<4>(iv));
-#endif
-  }
+}
+
+void PreIntegrator::integrateAny(double sf, double sb, double L, float out[4]) const { integrate(sf, sb, L, out); }
+
+void PreIntegrator::integrateInAny(int k, double sf, double sb, double L, float out[4]) const {
+  integrateIn(k, sf, sb, L, out);
 }
 
 void PreIntegrator::integrateSplit(double sf, double sb, double L, float out[4]) const {

@@ -4,12 +4,6 @@
 // screen position is snapped to 1/65536 pixel (kFixedShift bits) so that the
 // edge functions of the scan converter are exact integers.
 #pragma once
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
-#if defined(__AVX2__)
-#include <immintrin.h>
-#endif
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -67,6 +61,8 @@ class ViewTransform {
   // Pixel centre (i, j) in the eye plane at unit depth (perspective) or on the
   // camera plane (orthographic): the ray's direction per unit depth, or origin.
   double rayA(double i) const { return (i - m_cu) * m_invK; }
+  double centreU() const { return m_cu; }
+  double invScale() const { return m_invK; }
   double rayB(double j) const { return (m_cv - j) * m_invK; }
   // World length of the ray per unit of depth at pixel (i, j).
   double rayLengthPerDepth(int i, int j) const {
@@ -74,26 +70,6 @@ class ViewTransform {
     double a = rayA(i), b = rayB(j);
     return std::sqrt(1.0 + a * a + b * b);
   }
-#if defined(__SSE2__)
-  // The same for pixels (i, j) and (i + 1, j), in two lanes (the same operations).
-  __m128d rayLengthPerDepth2(int i, int j) const {
-    if (m_parallel) return _mm_set1_pd(1.0);
-    const __m128d a = _mm_mul_pd(_mm_sub_pd(_mm_set_pd(double(i + 1), double(i)), _mm_set1_pd(m_cu)), _mm_set1_pd(m_invK));
-    const double b = rayB(j);
-    return _mm_sqrt_pd(_mm_add_pd(_mm_add_pd(_mm_set1_pd(1.0), _mm_mul_pd(a, a)), _mm_set1_pd(b * b)));
-  }
-#endif
-#if defined(__AVX2__)
-  // The same for pixels (i .. i + 3, j), in four lanes (the same operations).
-  __m256d rayLengthPerDepth4(int i, int j) const {
-    if (m_parallel) return _mm256_set1_pd(1.0);
-    const __m256d a = _mm256_mul_pd(_mm256_sub_pd(_mm256_set_pd(double(i + 3), double(i + 2), double(i + 1), double(i)),
-                                                  _mm256_set1_pd(m_cu)),
-                                    _mm256_set1_pd(m_invK));
-    const double b = rayB(j);
-    return _mm256_sqrt_pd(_mm256_add_pd(_mm256_add_pd(_mm256_set1_pd(1.0), _mm256_mul_pd(a, a)), _mm256_set1_pd(b * b)));
-  }
-#endif
 
   void project(const std::vector<Node>& nodes, std::vector<ProjectedNode>& out, std::vector<uint8_t>& behind) const;
   // Nodes [begin, end) only, into out[begin, end) and behind[begin, end).

@@ -1,4 +1,6 @@
 // The exact segment integral against independent high-accuracy quadrature.
+#include "quadrature.hpp"
+#include "simd/pack.hpp"
 #include "transfer/attenuation.hpp"
 
 #include <gtest/gtest.h>
@@ -11,11 +13,8 @@ using tetvr::transfer::attenuation;
 namespace {
 // psi = int_0^1 exp(-(a u + (b - a) u^2 / 2)) du by composite Gauss-Legendre in long double.
 long double psiQuad(long double a, long double b) {
-  static const long double x[5] = {-0.906179845938663992797627L, -0.538469310105683091036314L, 0.0L,
-                                   0.538469310105683091036314L, 0.906179845938663992797627L};
-  static const long double w[5] = {0.236926885056189087514264L, 0.478628670499366468041292L,
-                                   0.568888888888888888888889L, 0.478628670499366468041292L,
-                                   0.236926885056189087514264L};
+  const auto& x = tetvr::test::kGaussX;
+  const auto& w = tetvr::test::kGaussW;
   const int n = 4000;
   long double s = 0;
   for (int i = 0; i < n; ++i) {
@@ -103,38 +102,23 @@ TEST(Attenuation, PolynomialTiersHoldUpToTheirLimits) {
       auto at = attenuation(a, b);
       expectExact(at.P, at.Q, at.A, "scalar");
 #if defined(__SSE2__)
-      // The two-lane form: this segment in lane 1, a thin one in lane 0.
-      using tetvr::transfer::detail::Lanes;
-      Lanes P(0.0), Q(0.0), A(0.0);
-      const bool lanes = tetvr::transfer::attenuation2(Lanes(_mm_set_pd(a, 1e-4)), Lanes(_mm_set_pd(b, 2e-4)), P, Q, A);
+      // In lanes (simd::Pack<2>): this segment in lane 1, a thin one in
+      // lane 0 (another tier when this one is not thin); each lane exactly
+      // the scalar's bits.
+      using Pack = tetvr::simd::Pack<2>;
+      const double la[2] = {1e-4, a}, lb[2] = {2e-4, b};
+      Pack P(0.0), Q(0.0), A(0.0);
+      const bool lanes = tetvr::transfer::attenuationLanes<2>(Pack::load(la), Pack::load(lb), P, Q, A);
       EXPECT_EQ(lanes, std::max(a, b) <= tetvr::transfer::kMidDepth) << "a=" << a << " b=" << b;
       if (lanes) {
-        alignas(16) double p[2], q[2], s[2];
-        _mm_store_pd(p, P.v), _mm_store_pd(q, Q.v), _mm_store_pd(s, A.v);
+        double p[2], q[2], s[2];
+        P.store(p), Q.store(q), A.store(s);
         expectExact(p[1], q[1], s[1], "two lanes");
-        long double psi0 = psiQuad(1e-4, 2e-4), zeta0 = expl(-0.5L * 3e-4);
-        EXPECT_LT(std::fabs(p[0] - double(1 - psi0)), 2e-14);
-        EXPECT_LT(std::fabs(s[0] - double(1 - zeta0)), 1e-14);
-      }
-#endif
-#if defined(__AVX2__)
-      // The four-lane form: this segment in lane 2 sets the tier of all four
-      // (a thin one in lane 0 then takes a longer polynomial than it needs).
-      using tetvr::transfer::detail::Lanes4;
-      Lanes4 P4(0.0), Q4(0.0), A4(0.0);
-      const bool quad = tetvr::transfer::attenuation4(Lanes4(_mm256_set_pd(0.0, a, 0.5 * lim, 1e-4)),
-                                                      Lanes4(_mm256_set_pd(1e-6, b, 0.25 * lim, 2e-4)), P4, Q4, A4);
-      EXPECT_EQ(quad, std::max(a, b) <= tetvr::transfer::kMidDepth) << "a=" << a << " b=" << b;
-      if (quad) {
-        alignas(32) double p[4], q[4], s[4];
-        _mm256_store_pd(p, P4.v), _mm256_store_pd(q, Q4.v), _mm256_store_pd(s, A4.v);
-        expectExact(p[2], q[2], s[2], "four lanes");
-        const double lane[4][2] = {{1e-4, 2e-4}, {0.5 * lim, 0.25 * lim}, {a, b}, {0.0, 1e-6}};
-        for (int l : {0, 1, 3}) {
-          long double psiL = psiQuad(lane[l][0], lane[l][1]), zetaL = expl(-0.5L * (lane[l][0] + lane[l][1]));
-          EXPECT_LT(std::fabs(p[l] - double(1 - psiL)), 2e-14) << "lane " << l;
-          EXPECT_LT(std::fabs(q[l] - double(psiL - zetaL)), 2e-14) << "lane " << l;
-          EXPECT_LT(std::fabs(s[l] - double(1 - zetaL)), 1e-14) << "lane " << l;
+        for (int l = 0; l < 2; ++l) {
+          const auto one = attenuation(la[l], lb[l]);
+          EXPECT_EQ(p[l], one.P) << "lane " << l;
+          EXPECT_EQ(q[l], one.Q) << "lane " << l;
+          EXPECT_EQ(s[l], one.A) << "lane " << l;
         }
       }
 #endif

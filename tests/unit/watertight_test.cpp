@@ -30,7 +30,9 @@ Result renderRuns(const TetMesh& m, const Camera& cam, int W, int H) {
   std::vector<uint8_t> behind;
   vt.project(m.nodes, proj, behind);
   transfer::PreIntegrator pre(tf);
-  render::FrameContext fc{&vt, m.nodes.data(), proj.data(), behind.data(), &pre};
+  const render::SpanContext spans = render::spanContext(vt, pre);
+  render::FrameContext fc{&vt, m.nodes.data(), proj.data(), behind.data(), &pre,
+                          render::spanKernel(resolveSimdPath(SimdPath::Auto)), &spans};
   render::SegmentStore store(size_t(W) * size_t(H), 2.0f);
   render::ScanCounters k;
   std::vector<RaySegment> scratch;
