@@ -10,16 +10,9 @@
 #include <thread>
 
 #include "tetvr/renderer.hpp"
+#include "tetvr/stats.hpp"
 
 using namespace tetvr;
-
-static std::string cpuName() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-  return "unknown";
-}
 
 int main(int argc, char** argv) {
   if (argc < 2) {
@@ -33,7 +26,7 @@ int main(int argc, char** argv) {
   std::string field = argc > 4 ? argv[4] : "";
   utsname u;
   uname(&u);
-  std::cout << "machine: " << cpuName() << ", " << std::thread::hardware_concurrency() << " hw threads, " << u.sysname
+  std::cout << "machine: " << cpuModel() << ", " << std::thread::hardware_concurrency() << " hw threads, " << u.sysname
             << " " << u.release << "\n";
   auto t0 = std::chrono::steady_clock::now();
   TetMesh mesh = loadTetMesh(path, {field, false});

@@ -16,7 +16,7 @@ sizes=${SIZES:-400 800 1200 1600 2048}
 post=../shared/data/oxygen_post_tet/post_tet.vtk
 mkdir -p "$work" "$figs"
 [ -x build/tetvr ] || make build
-echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(nproc) cores"
+. bench/machine.sh; machine_line
 render() {  # P, mesh, size, stats, extra args
   local P=$1 mesh=$2 size=$3 stats=$4; shift 4
   mpiexec --bind-to core -n "$P" build/tetvr render "$mesh" --size "${size}x${size}" --view $views \

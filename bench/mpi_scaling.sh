@@ -10,7 +10,7 @@ data=${DATA:-../shared/data/oxygen_post_tet/post_tet.vtk}
 views=+x,-x,+y,-y,+z,-z
 reps=${REPS:-3}
 out=$(mktemp -d)
-echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(nproc) cores, $(mpiexec --version | head -1)"
+. bench/machine.sh; machine_line ", $(mpiexec --version | head -1)"
 echo "mesh: $data, 400x400, views $views, median of $reps runs"
 render() {  # P, label, rep, extra args
   local P=$1 label=$2 r=$3; shift 3

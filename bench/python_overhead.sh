@@ -12,7 +12,7 @@ rounds=${ROUNDS:-5}
 py=build/pyenv/bin/python
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(nproc) cores; $($py --version)"
+. bench/machine.sh; machine_line "; $($py --version)"
 echo "mesh: $data, 400x400, views +x,-x,+y,-y,+z,-z, $rounds alternating rounds, medians"
 for r in $(seq "$rounds"); do
   build/tetvr render "$data" --size 400x400 --view +x,-x,+y,-y,+z,-z --out '' --no-table --stats "$out/cli.$r.json" 2>/dev/null

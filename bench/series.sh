@@ -16,7 +16,7 @@ mkdir -p "$out"
   echo '</Collection></VTKFile>'
 } > "$out/post.pvd"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2), $(nproc) cores"
+. "$(dirname "$0")/machine.sh"; machine_line
 for np in 1 2; do
   echo "P=$np:"
   mpiexec -n $np "$build/tetvr" render "$out/post.pvd" --view +x --size 400x400 --out "" --no-table 2>&1 | grep "tetvr:"

@@ -22,7 +22,7 @@ views=+x,-x,+y,-y,+z,-z
 tetvr=build/tetvr
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(nproc) cores, $(mpiexec --version | head -1)"
+. bench/machine.sh; machine_line ", $(mpiexec --version | head -1)"
 echo "mesh: $data, 400x400, views $views (mean frame over them), $rounds alternating rounds, medians"
 render() {  # stats-file, then the command's prefix and extra render arguments after --
   local stats=$1; shift

@@ -18,6 +18,8 @@ pip=("$venv/bin/pip" install -q --disable-pip-version-check)
 "$venv/bin/python" -c "import mpi4py" 2>/dev/null || "${pip[@]}" --no-binary mpi4py mpi4py
 "${pip[@]}" .
 TETVR_CLI=$PWD/build/tetvr "$venv/bin/python" -m pytest -q python/tests
+# tetvr view --help (the Python viewer) against docs/cli.md, with the other subcommands.
+TETVR_PYTHON=$PWD/$venv/bin/python ./scripts/check-cli-docs.sh build/tetvr docs/cli.md
 mpiexec -n 3 "$venv/bin/python" python/tests/mpi_check.py
 post=../shared/data/oxygen_post_tet/post_tet.vtk
 if [ -f "$post" ]; then

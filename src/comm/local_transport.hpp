@@ -17,13 +17,14 @@ class LocalGroup {
  public:
   explicit LocalGroup(int size);
   ~LocalGroup();
-  LocalGroup(const LocalGroup&) = delete;
-  LocalGroup& operator=(const LocalGroup&) = delete;
   int size() const;
   // The transport of one rank (each rank's thread uses its own).
   std::unique_ptr<Transport> transport(int rank);
   // Stops every rank: their next transport call throws.
   void abort();
+  // One group per set of ranks: the transports share its state.
+  LocalGroup(const LocalGroup&) = delete;
+  LocalGroup& operator=(const LocalGroup&) = delete;
 
   // Runs f(rank's transport) on `size` threads and rethrows the first
   // exception any of them threw.

@@ -30,6 +30,15 @@
 
 namespace tetvr::render {
 
+// A segment waiting in the merge: as a RaySegment, but for this rank's pixel
+// `local` (an index into its store) instead of the packed image position.
+struct QueuedSegment {
+  uint32_t local;
+  float zin, zout;
+  float r, g, b, a;
+  uint32_t order;
+};
+
 class OrderedMerge {
  public:
   // `streams` ranks, this one `self`; each queue starts with room for `capacity`.
@@ -37,10 +46,12 @@ class OrderedMerge {
       : m_store(store), m_self(self), m_streams(size_t(streams), Stream(capacity)) {
     reset();
   }
-  // One of this rank's segments (visiting order); s.pixel is the local pixel index.
-  void own(const RaySegment& s) { push(m_self, s); }
+  // One of this rank's segments (visiting order).
+  void own(const QueuedSegment& s) { push(m_self, s); }
   // A segment from rank `source`, for local pixel `local`.
-  void arrived(int source, uint32_t local, const RaySegment& s) { push(source, s).pixel = local; }
+  void arrived(int source, uint32_t local, const RaySegment& s) {
+    push(source, {local, s.zin, s.zout, s.r, s.g, s.b, s.a, s.order});
+  }
   // Every segment `stream` brings from now on has order >= frontier.
   void advance(int stream, uint32_t frontier) {
     Stream& q = m_streams[size_t(stream)];
@@ -58,8 +69,8 @@ class OrderedMerge {
       const uint32_t bound = secondKey();
       // (Orders are never equal across streams: a cell lies on one rank.)
       while (!q.empty() && q.front().order <= bound) {
-        const RaySegment& s = q.pop();
-        m_store.insert(s.pixel, s);
+        const QueuedSegment& s = q.pop();
+        m_store.insert(s.local, s.zin, s.zout, s.r, s.g, s.b, s.a);
         --m_waiting;
       }
       raise(m);
@@ -99,34 +110,34 @@ class OrderedMerge {
     bool empty() const { return m_head == m_tail; }
     void clear() { m_head = m_tail = 0; }
     size_t size() const { return size_t(m_tail - m_head); }
-    RaySegment& push(const RaySegment& s) {
+    QueuedSegment& push(const QueuedSegment& s) {
       if (size() == m_buf.size()) grow();
       return m_buf[m_tail++ & m_mask] = s;
     }
-    const RaySegment& front() const { return m_buf[m_head & m_mask]; }
-    const RaySegment& pop() { return m_buf[m_head++ & m_mask]; }
+    const QueuedSegment& front() const { return m_buf[m_head & m_mask]; }
+    const QueuedSegment& pop() { return m_buf[m_head++ & m_mask]; }
     uint32_t frontier = 0;
     uint32_t last = 0;  // the order of the latest segment pushed
 
    private:
     void grow() {
-      std::vector<RaySegment> b(2 * m_buf.size());
+      std::vector<QueuedSegment> b(2 * m_buf.size());
       for (uint64_t i = m_head; i < m_tail; ++i) b[i - m_head] = m_buf[i & m_mask];
       m_tail -= m_head, m_head = 0;
       m_buf.swap(b);
       m_mask = m_buf.size() - 1;
     }
-    std::vector<RaySegment> m_buf;
+    std::vector<QueuedSegment> m_buf;
     uint64_t m_mask = 0, m_head = 0, m_tail = 0;
   };
 
-  RaySegment& push(int stream, const RaySegment& s) {
+  QueuedSegment& push(int stream, const QueuedSegment& s) {
     Stream& q = m_streams[size_t(stream)];
     if (s.order < q.frontier || s.order < q.last)
       throw std::logic_error("ordered merge: stream " + std::to_string(stream) + " is out of visiting order");
     q.last = s.order;
     const bool wasEmpty = q.empty();
-    RaySegment& r = q.push(s);
+    QueuedSegment& r = q.push(s);
     ++m_waiting;
     if (stream == m_self) ++m_pushedOwn;
     if (wasEmpty) raise(stream);

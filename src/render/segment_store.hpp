@@ -30,8 +30,7 @@ struct MergeCounters {
 
 // Each thread has its own store: cache-line aligned (and so padded) so that
 // one store's counters, written on every insert, never share a line with
-// another's fields (measured: two threads' stores allocated side by side ran
-// a frame 1.5x slower).
+// another's fields (false sharing: docs/performance.md).
 class alignas(64) SegmentStore {
  public:
   // `opaque`: a run with alpha >= opaque hides what lies behind it (1 disables).

@@ -8,6 +8,7 @@
 
 #include <cmath>
 
+#include "quadrature.hpp"
 #include "reference/reference_integrator.hpp"
 #include "tetvr/generate.hpp"
 #include "tetvr/renderer.hpp"
@@ -42,8 +43,8 @@ bool slab(const test::Ray& r, double a, double& t0, double& t1) {
 void exactIntegral(const TransferFunction& tf, double sA, double sB, double L, double out[4]) {
   const double tau0 = tf.tau(sA), tau1 = tf.tau(sB);
   auto depth = [&](double t) { return tau0 * t + 0.5 * (tau1 - tau0) * t * t / L; };
-  static const double x[5] = {-0.9061798459386640, -0.5384693101056831, 0, 0.5384693101056831, 0.9061798459386640};
-  static const double w[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889, 0.4786286704993665, 0.2369268850561891};
+  double x[5], w[5];
+  for (int q = 0; q < 5; ++q) x[q] = double(test::kGaussX[q]), w[q] = double(test::kGaussW[q]);
   double C[3] = {0, 0, 0};
   const int panels = 200;
   for (int p = 0; p < panels; ++p) {

@@ -69,7 +69,7 @@ void mergeInBursts(int ranks, int self, unsigned seed, double opaque) {
       size_t n = std::min<size_t>(left(r), rng() % 40);
       for (size_t i = 0; i < n; ++i, ++next[size_t(r)]) {
         const RaySegment& g = mine[next[size_t(r)]];
-        if (r == self) merge.own(g);
+        if (r == self) merge.own({g.pixel, g.zin, g.zout, g.r, g.g, g.b, g.a, g.order});
         else merge.arrived(r, g.pixel, g);
       }
       if (left(r) > 0) {
