@@ -14,6 +14,8 @@ import argparse, json, os, sys
 
 import matplotlib
 matplotlib.use("Agg")
+# Text in SVGs as text (searchable, editable), not outlines.
+matplotlib.rcParams["svg.fonttype"] = "none"
 import matplotlib.pyplot as plt
 
 COMPONENTS = ["t_init", "t_scvt", "t_merge", "t_misc", "t_copy", "t_poll", "t_send", "t_recv",
@@ -76,6 +78,7 @@ def breakdown(j, out, suffix):
         ax.bar(range(P), comp[i], bottom=bottom, label=c, color=cmap(i))
         bottom = [b + v for b, v in zip(bottom, comp[i])]
     ax.set_xlabel("rank")
+    ax.set_xticks(range(P) if P <= 32 else range(0, P, max(1, P // 16)))
     ax.set_ylabel("time per frame (s), mean over frames")
     ax.set_title("Where the time goes, per rank\n" + title_of(j), fontsize=9)
     ax.legend(fontsize=7, ncol=2, loc="upper left", bbox_to_anchor=(1.01, 1.0))
@@ -87,6 +90,7 @@ def merge_by_rank(j, out, suffix):
     fig, ax = plt.subplots(figsize=(max(6, 0.35 * P + 3), 4))
     ax.plot(range(P), comp[COMPONENTS.index("t_merge")], "o-", color="tab:red", label="t_merge (s)")
     ax.set_xlabel("rank")
+    ax.set_xticks(range(P) if P <= 32 else range(0, P, max(1, P // 16)))
     ax.set_ylabel("merge time per frame (s)", color="tab:red")
     ax2 = ax.twinx()
     ax2.plot(range(P), [m / 1e6 for m in merged], "s--", color="tab:blue", label="segments merged in (millions)")

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <tuple>
 
 #include "quadrature.hpp"
 #include "reference/reference_integrator.hpp"
@@ -126,10 +128,16 @@ const Case kCases[] = {
 
 }  // namespace
 
-TEST(AnalyticBox, ConstantFieldEveryView) {
-  for (const Case& c : kCases) runBox(false, c);
-}
+// One test per view and field, so a failure names its case.
+class AnalyticBox : public ::testing::TestWithParam<std::tuple<Case, bool>> {};
 
-TEST(AnalyticBox, LinearFieldEveryView) {
-  for (const Case& c : kCases) runBox(true, c);
-}
+TEST_P(AnalyticBox, MatchesTheExactIntegral) { runBox(std::get<1>(GetParam()), std::get<0>(GetParam())); }
+
+INSTANTIATE_TEST_SUITE_P(Views, AnalyticBox, ::testing::Combine(::testing::ValuesIn(kCases), ::testing::Bool()),
+                         [](const ::testing::TestParamInfo<std::tuple<Case, bool>>& i) {
+                           std::string n = std::get<0>(i.param).name;
+                           std::string id;
+                           for (char ch : n) id.push_back(ch == '+' ? 'p' : ch == '-' ? 'm' : ch == '.' ? '_' : ch);
+                           n = id;
+                           return n + (std::get<1>(i.param) ? "_linear" : "_constant");
+                         });

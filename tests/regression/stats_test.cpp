@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 
 #include "test_util.hpp"
@@ -116,8 +117,29 @@ TEST(Stats, PlotMakesTheChartsFromAStoredFile) {
     for (const char* ext : {".png", ".svg"}) {
       auto p = out + "/" + name + ext;
       EXPECT_TRUE(std::filesystem::exists(p)) << p;
-      if (std::filesystem::exists(p)) {
-        EXPECT_GT(std::filesystem::file_size(p), 1000u) << p;
-      }
     }
+  // The charts' content (their SVG text): axes, one tick per rank, the
+  // title from the run, a series per component.
+  auto texts = [&](const char* name) {
+    std::ifstream in(out + "/" + name + ".svg");
+    std::string svg((std::istreambuf_iterator<char>(in)), {}), all;
+    for (size_t at = svg.find("<text"); at != std::string::npos; at = svg.find("<text", at + 1)) {
+      const size_t open = svg.find('>', at), close = svg.find("</text>", open);
+      if (open == std::string::npos || close == std::string::npos) break;
+      all += "|" + svg.substr(open + 1, close - open - 1);
+    }
+    return all + "|";
+  };
+  const std::string breakdown = texts("per_rank_breakdown");
+  for (const char* want : {"|rank|", "|time per frame (s), mean over frames|", "|0|", "|1|", "|2|", "3 ranks, scanline interleave",
+                           "|t_init|", "|t_scvt|", "|t_merge|", "|t_misc|", "|t_copy|", "|t_poll|", "|t_send|", "|t_recv|",
+                           "|send_wait|", "|recv_wait|", "|sync_wait|"})
+    EXPECT_NE(breakdown.find(want), std::string::npos) << "per_rank_breakdown.svg lacks " << want << ": " << breakdown;
+  EXPECT_EQ(breakdown.find("|3|"), std::string::npos) << "a tick for a fourth rank: " << breakdown;
+  const std::string merge = texts("merge_by_rank");
+  EXPECT_NE(merge.find("merge time per frame (s)"), std::string::npos) << merge;
+  EXPECT_NE(merge.find("segments merged into the rank's pixels (millions)"), std::string::npos) << merge;
+  const std::string scaling = texts("scaling");
+  for (const char* want : {"|ranks P|", "|mean frame time (s)|", "|speedup|", "|ideal|"})
+    EXPECT_NE(scaling.find(want), std::string::npos) << "scaling.svg lacks " << want << ": " << scaling;
 }
