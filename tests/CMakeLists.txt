@@ -37,18 +37,19 @@ endif()
 # Tests at several rank counts, oversubscribed on a small machine.
 add_executable(tetvr_mpi_check mpi/mpi_image_check.cpp)
 target_include_directories(tetvr_mpi_check PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(tetvr_mpi_check PRIVATE tetvr tetvr_mpi tetvr_reference tetvr_warnings)
+target_link_libraries(tetvr_mpi_check PRIVATE tetvr tetvr_mpi tetvr_reference tetvr_warnings GTest::gtest)
 target_include_directories(tetvr_mpi_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(tetvr_mpi_check PRIVATE ${TEST_DEFS})
 set(TETVR_MPI_ENV OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1)
 foreach(np 1 2 3 4 5 7 8)
   add_test(NAME mpi.images.np${np}
-           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_mpi_check>)
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_mpi_check>
+                   --gtest_filter=Settings/*)
   set_tests_properties(mpi.images.np${np} PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2)
 endforeach()
 foreach(np 4 8)
   add_test(NAME mpi.stress.np${np}
-           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_mpi_check> --stress)
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_mpi_check> --gtest_filter=Stress/*)
   set_tests_properties(mpi.stress.np${np} PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2)
 endforeach()
 # Threads per rank under MPI (MPI_THREAD_MULTIPLE), the model predicting each thread.
@@ -57,7 +58,7 @@ foreach(cfg "1;3" "2;2" "3;2")
   list(GET cfg 1 threads)
   add_test(NAME mpi.images.np${np}.threads${threads}
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_mpi_check>
-                   --threads ${threads})
+                   --gtest_filter=Settings/* --threads ${threads})
   set_tests_properties(mpi.images.np${np}.threads${threads} PROPERTIES LABELS mpi TIMEOUT 300
                        ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2)
 endforeach()
