@@ -35,7 +35,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND NOT TETVR_NATIVE)
 endif()
 
 # Tests at several rank counts, oversubscribed on a small machine.
-add_executable(tetvr_mpi_check mpi/mpi_image_check.cpp)
+add_executable(tetvr_mpi_check mpi/mpi_image_check.cpp mpi/mpi_gtest_main.cpp)
 target_include_directories(tetvr_mpi_check PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(tetvr_mpi_check PRIVATE tetvr tetvr_mpi tetvr_reference tetvr_warnings GTest::gtest)
 target_include_directories(tetvr_mpi_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -80,9 +80,9 @@ set_tests_properties(mpi.bad_file.np3 PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONME
                      PASS_REGULAR_EXPRESSION "no-such-mesh.vtk: cannot open")
 
 # Two renderers at once on disjoint sub-communicators, each rank with its own slab.
-add_executable(tetvr_mpi_subcomm_check mpi/mpi_subcomm_check.cpp)
+add_executable(tetvr_mpi_subcomm_check mpi/mpi_subcomm_check.cpp mpi/mpi_gtest_main.cpp)
 target_include_directories(tetvr_mpi_subcomm_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tetvr_mpi_subcomm_check PRIVATE tetvr tetvr_mpi tetvr_reference tetvr_warnings)
+target_link_libraries(tetvr_mpi_subcomm_check PRIVATE tetvr tetvr_mpi tetvr_reference tetvr_warnings GTest::gtest)
 target_compile_definitions(tetvr_mpi_subcomm_check PRIVATE ${TEST_DEFS})
 foreach(np 2 4 5)
   add_test(NAME mpi.subcomm.np${np}

@@ -5,10 +5,8 @@
 // integrator's within 0.01 (PSNR >= 50 dB). Also checks that the k-d tree is
 // identical on all ranks, that no segment is lost, that the components tile
 // each frame and that the scale model predicts every rank's counters.
-// GoogleTest under MPI: one test per scene and exchange setting, every rank
-// runs them in the same order (each test is collective); rank 0 reports,
-// the other ranks print only their own failures, and the exit code is the
-// worst over the ranks.
+// GoogleTest under MPI (mpi_gtest_main.hpp): one test per scene and
+// exchange setting.
 //   tetvr_mpi_check [--gtest_filter=Settings/*|Stress/*] [--threads T]
 //     Stress/*: buffer depth 1, random delays, an extreme hot spot, P > image rows
 //     --threads: T threads per rank (default 1); the scale model then predicts
@@ -23,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "delay_transport.hpp"
+#include "mpi/mpi_gtest_main.hpp"
 #include "reference/reference_integrator.hpp"
 #include "scenes.hpp"
 #include "stats/frame_report.hpp"
@@ -54,14 +53,18 @@ std::ostream& operator<<(std::ostream& os, const Case& c) {
             << c.st.regions << " delay " << c.st.delayUs << " us sync " << c.st.sync;
 }
 
-int g_threads = 1;  // --threads
-Transport* g_world = nullptr;
+// --threads T: threads per rank (default 1).
+int threadsPerRank() {
+  for (int i = 1; i + 1 < test::argCount(); ++i)
+    if (std::strcmp(test::arg(i), "--threads") == 0) return std::atoi(test::arg(i + 1));
+  return 1;
+}
 
 // Rank 0's meshes (for the serial reference), read once; the renderer deals them out round robin.
 const TetMesh& sceneMesh(const std::string& name) {
   static TetMesh post, wing;
   static bool loaded = false;
-  if (!loaded && g_world->rank() == 0) {
+  if (!loaded && test::world().rank() == 0) {
     post = loadTetMesh(std::string(TETVR_SHARED_DATA) + "/vtk_post_small/post.vtk", {});
     wing = generateWing(20000);
   }
@@ -104,11 +107,11 @@ class DistributedImage : public ::testing::TestWithParam<Case> {};
 // whatever fails (EXPECT only, no early return).
 TEST_P(DistributedImage, EqualsTheSingleRankImageAndTheModel) {
   const Case& c = GetParam();
-  Transport& comm = *g_world;
+  Transport& comm = test::world();
   const bool root = comm.rank() == 0;
   const bool stress = c.stress;
   const Settings& st = c.st;
-  const int threads = g_threads;
+  const int threads = threadsPerRank();
   struct {
     std::string name;
     const TetMesh& mesh;
@@ -205,46 +208,3 @@ TEST_P(DistributedImage, EqualsTheSingleRankImageAndTheModel) {
 INSTANTIATE_TEST_SUITE_P(Settings, DistributedImage, ::testing::ValuesIn(cases(false)), caseName);
 INSTANTIATE_TEST_SUITE_P(Stress, DistributedImage, ::testing::ValuesIn(cases(true)), caseName);
 
-// On ranks other than 0: only failures, each with its rank.
-class RankFailurePrinter : public ::testing::EmptyTestEventListener {
- public:
-  explicit RankFailurePrinter(int rank) : m_rank(rank) {}
-  void OnTestPartResult(const ::testing::TestPartResult& r) override {
-    if (r.failed())
-      std::cerr << "rank " << m_rank << ": " << (r.file_name() ? r.file_name() : "") << ":" << r.line_number() << ": "
-                << r.summary() << "\n";
-  }
-
- private:
-  int m_rank;
-};
-
-int main(int argc, char** argv) {
-  int provided = 0;
-  MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided);
-  ::testing::InitGoogleTest(&argc, argv);
-  for (int i = 1; i < argc; ++i)
-    if (std::strcmp(argv[i], "--threads") == 0 && i + 1 < argc) g_threads = std::atoi(argv[++i]);
-  int worst = 0;
-  {
-    auto world = makeMpiTransport(MPI_COMM_WORLD);
-    g_world = world.get();
-    if (world->rank() != 0) {
-      auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
-      delete listeners.Release(listeners.default_result_printer());
-      listeners.Append(new RankFailurePrinter(world->rank()));
-    }
-    int rc = 0;
-    try {
-      rc = RUN_ALL_TESTS();
-    } catch (const std::exception& e) {  // a collective that failed on one rank: end the job
-      std::cerr << "rank " << world->rank() << ": " << e.what() << "\n";
-      MPI_Abort(MPI_COMM_WORLD, 2);
-    }
-    MPI_Allreduce(&rc, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-    if (world->rank() == 0) std::cout << "tetvr_mpi_check: " << (worst ? "FAILED" : "all passed") << " on " << world->size() << " ranks\n";
-    g_world = nullptr;
-  }
-  MPI_Finalize();
-  return worst;
-}
