@@ -33,6 +33,9 @@ if [ ! -d "$seeds/vtu" ]; then
   cp tests/data/*.vtu "$seeds/vtu/" 2>/dev/null || true
 fi
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+# The harnesses hand each input to the readers as a file: on tmpfs where
+# there is one (on disk, writing them costs the fuzzers half their time).
+if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDIR=/dev/shm; fi
 # One harness run. With a CPU budget the fuzzer runs without a wall limit and
 # gets SIGINT (libFuzzer then prints its final stats and exits 0) once its
 # user + system time, read from /proc, reaches the budget; libFuzzer exits 72
