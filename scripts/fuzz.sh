@@ -62,7 +62,7 @@ run_target() {
   return "$rc"
 }
 cpu_seconds_of_log() {
-  if [ -n "${CPU_SECONDS_PER_TARGET:-}" ]; then cat "build-fuzz/$1.cpu"; else echo "$seconds (wall)"; fi
+  if [ -n "${CPU_SECONDS_PER_TARGET:-}" ]; then echo "$(cat "build-fuzz/$1.cpu") CPU s"; else echo "$seconds s"; fi
 }
 
 status=0
@@ -76,7 +76,7 @@ for t in "${targets[@]}"; do
     build-fuzz/fuzz/fuzz_$t tests/data/fuzz/$t/* >/dev/null 2>&1 || { echo "fuzz $t: a regression file fails"; status=1; }
   fi
   if run_target "$t" "${dirs[@]}"; then
-    echo "fuzz $t: $(cpu_seconds_of_log "$t") CPU s, $(grep -m1 -o 'stat::number_of_executed_units: *[0-9]*' build-fuzz/$t.log | grep -o '[0-9]*$') runs, no finding"
+    echo "fuzz $t: $(cpu_seconds_of_log "$t"), $(grep -m1 -o 'stat::number_of_executed_units: *[0-9]*' build-fuzz/$t.log | grep -o '[0-9]*$') runs, no finding"
   else
     echo "fuzz $t: FINDING, see build-fuzz/$t.log and $findings/"
     grep -m3 -E "ERROR|runtime error|==ERROR" "build-fuzz/$t.log" || true
