@@ -64,7 +64,8 @@ inline bool emitLanes(const SpanContext& c, const SpanFaces& q, double rayB2, in
       iv[l] = &c.tables.intervals[size_t(k)];
     }
   }
-  auto coef = [&](auto field) {
+  auto coef = [&](auto field) {  // one interval (the common case): a broadcast, no gather
+    if (piece >= 0) return T(field(*iv[0]));
     double v[W];
     for (int l = 0; l < W; ++l) v[l] = field(*iv[l]);
     return T::load(v);
@@ -120,9 +121,11 @@ inline void emitPixel(const SpanContext& c, const SpanFaces& q, double rayB2, in
 template <int W>
 inline void emitRun(const SpanContext& c, const SpanFaces& q, double rayB2, int piece, int& x, int xEnd,
                     SpanSegments& out) {
-  for (; x + W <= xEnd; x += W)
-    if (!emitLanes<W>(c, q, rayB2, piece, x, out))
-      for (int l = 0; l < W; ++l) emitPixel(c, q, rayB2, piece, x + l, out);
+  if constexpr (W > 1) {
+    for (; x + W <= xEnd; x += W)
+      if (!emitLanes<W>(c, q, rayB2, piece, x, out))
+        for (int l = 0; l < W; ++l) emitPixel(c, q, rayB2, piece, x + l, out);
+  }
   if constexpr (W > 2) emitRun<W / 2>(c, q, rayB2, piece, x, xEnd, out);
   for (; x < xEnd; ++x) emitPixel(c, q, rayB2, piece, x, out);
 }
@@ -131,8 +134,7 @@ template <int W>
 inline void emitSpan(const SpanContext& c, const SpanFaces& q, double rayB2, int piece, int x, int xEnd,
                      SpanSegments& out) {
   out.n = 0;
-  if constexpr (W > 1) emitRun<W>(c, q, rayB2, piece, x, xEnd, out);
-  for (; x < xEnd; ++x) emitPixel(c, q, rayB2, piece, x, out);
+  emitRun<W>(c, q, rayB2, piece, x, xEnd, out);  // (W = 1: pixel by pixel)
 }
 
 }  // namespace TETVR_ISA_NS
