@@ -4,7 +4,7 @@
 set -euo pipefail
 pkgs=(cmake ninja-build pkg-config g++ make
       libopenmpi-dev openmpi-bin
-      libpng-dev zlib1g-dev nlohmann-json3-dev libcli11-dev libpugixml-dev
+      libpng-dev zlib1g-dev libdeflate-dev libssl-dev nlohmann-json3-dev libcli11-dev libpugixml-dev
       libgtest-dev libbenchmark-dev python3 python3-dev python3-venv python3-matplotlib
       chromium)  # chromium: the viewer's browser tests (Playwright drives Debian's build)
 missing=()

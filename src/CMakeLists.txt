@@ -46,9 +46,14 @@ target_include_directories(tetvr
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(Threads REQUIRED)
+# The .vtu reader's codecs: OpenSSL's base64 (EVP_DecodeBlock) and
+# libdeflate for whole zlib blocks (about twice zlib's inflate speed).
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 target_link_libraries(tetvr
   PUBLIC nlohmann_json::nlohmann_json
-  PRIVATE PNG::PNG ZLIB::ZLIB pugixml::pugixml Threads::Threads
+  PRIVATE PNG::PNG ZLIB::ZLIB pugixml::pugixml Threads::Threads OpenSSL::Crypto PkgConfig::LIBDEFLATE
           $<BUILD_INTERFACE:tetvr_warnings> $<BUILD_INTERFACE:tetvr_fp>)
 set_target_properties(tetvr PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME tetvr)
 add_library(tetvr::tetvr ALIAS tetvr)

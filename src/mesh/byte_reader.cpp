@@ -1,19 +1,84 @@
 #include "mesh/byte_reader.hpp"
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <charconv>
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
+#include <memory>
 
 namespace tetvr::mesh {
 
+int openForReading(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw InputError(path + ": cannot open file (" + std::strerror(errno) + ")");
+  return fd;
+}
+
+MappedFile::MappedFile(const std::string& path) : m_path(path) {
+  const int fd = openForReading(path);
+  struct FdCloser {
+    int fd;
+    ~FdCloser() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) throw InputError(path + ": cannot stat file (" + std::strerror(errno) + ")");
+  if (S_ISREG(st.st_mode) && st.st_size > 0) {
+    void* p = ::mmap(nullptr, size_t(st.st_size), PROT_READ | PROT_WRITE, MAP_PRIVATE, fd, 0);
+    if (p != MAP_FAILED) {
+      // The readers decode the bulk on several threads: read ahead of them.
+      ::madvise(p, size_t(st.st_size), MADV_WILLNEED);
+      m_data = static_cast<char*>(p);
+      m_size = size_t(st.st_size);
+      m_mapped = true;
+      return;
+    }
+  }
+  // Not mappable (a pipe, a file in /proc, an empty file): read it whole.
+  std::string bytes;
+  char buf[1 << 16];
+  while (true) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw InputError(path + ": read failed (" + std::strerror(errno) + ")");
+    if (n == 0) break;
+    bytes.append(buf, size_t(n));
+  }
+  if (!bytes.empty()) {
+    m_data = new char[bytes.size()];
+    std::memcpy(m_data, bytes.data(), bytes.size());
+    m_size = bytes.size();
+  }
+}
+
+MappedFile& MappedFile::operator=(MappedFile&& o) noexcept {
+  if (this != &o) {
+    release();
+    m_path = std::move(o.m_path);
+    m_data = o.m_data;
+    m_size = o.m_size;
+    m_mapped = o.m_mapped;
+    o.m_data = nullptr;
+    o.m_size = 0;
+    o.m_mapped = false;
+  }
+  return *this;
+}
+
+void MappedFile::release() {
+  if (m_mapped) ::munmap(m_data, m_size);
+  else delete[] m_data;
+  m_data = nullptr;
+  m_size = 0;
+  m_mapped = false;
+}
+
 std::string readFileBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open file (" + std::strerror(errno) + ")");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  MappedFile f(path);
+  return std::string(f.view());
 }
 
 void ByteReader::fail(const std::string& what) const {
@@ -28,7 +93,7 @@ std::string_view ByteReader::token() {
   skipSpace();
   size_t b = m_pos;
   while (m_pos < m_data.size() && !std::isspace(static_cast<unsigned char>(m_data[m_pos]))) ++m_pos;
-  return std::string_view(m_data).substr(b, m_pos - b);
+  return m_data.substr(b, m_pos - b);
 }
 
 std::string_view ByteReader::requireToken(const char* what) {
@@ -43,7 +108,7 @@ std::string_view ByteReader::line() {
   size_t e = m_pos;
   if (m_pos < m_data.size()) ++m_pos;
   if (e > b && m_data[e - 1] == '\r') --e;
-  return std::string_view(m_data).substr(b, e - b);
+  return m_data.substr(b, e - b);
 }
 
 int64_t ByteReader::integer(const char* what) {
@@ -55,8 +120,9 @@ int64_t ByteReader::integer(const char* what) {
   return v;
 }
 
-double ByteReader::real(const char* what) {
-  auto t = requireToken(what);
+double ByteReader::real(const char* what) { return realToken(requireToken(what), what); }
+
+double ByteReader::realToken(std::string_view t, const char* what) const {
   double v = 0;
   auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
   if (ec == std::errc::result_out_of_range) {

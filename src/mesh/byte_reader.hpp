@@ -1,5 +1,6 @@
-// Reads a whole file into memory and parses it with error messages that name
-// the file and the byte offset (used by the legacy VTK and .off readers).
+// A whole file in memory (memory-mapped, or read into one buffer where it
+// cannot be mapped) and a parser over it with error messages that name the
+// file and the byte offset (used by the legacy VTK, .vtu and .off readers).
 #pragma once
 #include <cstdint>
 #include <cstring>
@@ -11,11 +12,45 @@
 
 namespace tetvr::mesh {
 
+// Opens `path` for reading; throws InputError naming it. Every reader opens
+// its file here (one place for checks on what may be opened).
+int openForReading(const std::string& path);
+
+// A file's bytes, mapped privately (copy on write: a parser may write into
+// them, as pugixml's in-place parse does, without touching the file).
+// release() gives the memory back before the object goes (a reader frees
+// its input as soon as the arrays are decoded).
+class MappedFile {
+ public:
+  MappedFile() = default;  // no file: empty
+  explicit MappedFile(const std::string& path);
+  ~MappedFile() { release(); }
+  MappedFile(MappedFile&& o) noexcept { *this = std::move(o); }
+  MappedFile& operator=(MappedFile&& o) noexcept;
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+
+  const std::string& path() const { return m_path; }
+  char* data() { return m_data; }
+  const char* data() const { return m_data; }
+  size_t size() const { return m_size; }
+  std::string_view view() const { return {m_data, m_size}; }
+  void release();
+
+ private:
+  std::string m_path;
+  char* m_data = nullptr;
+  size_t m_size = 0;
+  bool m_mapped = false;  // else m_data is new[]'d (or null for an empty file)
+};
+
 std::string readFileBytes(const std::string& path);
 
 class ByteReader {
  public:
-  ByteReader(std::string path, std::string data) : m_path(std::move(path)), m_data(std::move(data)) {}
+  ByteReader(std::string path, std::string data)
+      : m_path(std::move(path)), m_owned(std::move(data)), m_data(m_owned) {}
+  explicit ByteReader(MappedFile file) : m_path(file.path()), m_file(std::move(file)), m_data(m_file.view()) {}
   const std::string& path() const { return m_path; }
   size_t offset() const { return m_pos; }
   size_t remaining() const { return m_data.size() - m_pos; }
@@ -29,13 +64,16 @@ class ByteReader {
   std::string_view line();  // rest of the current line, without the newline
   int64_t integer(const char* what);
   double real(const char* what);
+  double realToken(std::string_view token, const char* what) const;  // a token real() would accept
   // After a header line in binary mode the data starts right after its newline.
   const char* take(size_t bytes, const char* what);
   void seek(size_t pos) { m_pos = pos; }
   bool atLineStart() const { return m_pos == 0 || m_data[m_pos - 1] == '\n'; }
 
  private:
-  std::string m_path, m_data;
+  std::string m_path, m_owned;
+  MappedFile m_file;
+  std::string_view m_data;
   size_t m_pos = 0;
 };
 

@@ -1,68 +1,62 @@
 // VTK XML UnstructuredGrid (.vtu) reader: ascii, inline base64 binary and
 // appended (raw or base64) arrays, optional zlib block compression, UInt32 or
 // UInt64 headers, any integer or float type, several pieces.
+//
+// The file is mapped, not copied. pugixml parses the XML header only (the
+// text before <AppendedData>, or the whole file in place when the data are
+// inline); the bulk is described in place (mesh/vtu_arrays.hpp) and decoded
+// on all threads straight into the grid's arrays, and the mapping is let go
+// before the grid is validated.
 #include <pugixml.hpp>
-#include <zlib.h>
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <charconv>
 #include <cstring>
+#include <memory>
 
+#include "mesh/base64.hpp"
 #include "mesh/byte_reader.hpp"
+#include "mesh/vtu_arrays.hpp"
+#include "render/worker_pool.hpp"
 #include "tetvr/mesh.hpp"
+#include "tetvr/renderer.hpp"
 
 namespace tetvr {
 namespace {
+
+using mesh::ArrayJob;
+using mesh::EncodedArray;
+using mesh::ValueSink;
 
 struct Fail {
   std::string path;
   [[noreturn]] void operator()(const std::string& what) const { throw InputError(path + ": " + what); }
 };
 
-int scalarSize(const std::string& t) {
-  if (t == "Int8" || t == "UInt8") return 1;
-  if (t == "Int16" || t == "UInt16") return 2;
-  if (t == "Int32" || t == "UInt32" || t == "Float32") return 4;
-  if (t == "Int64" || t == "UInt64" || t == "Float64") return 8;
-  return -1;
+bool isSpace(char c) { return std::isspace(uint8_t(c)) != 0; }
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && isSpace(s.front())) s.remove_prefix(1);
+  while (!s.empty() && isSpace(s.back())) s.remove_suffix(1);
+  return s;
 }
 
-std::string base64Decode(std::string_view in, const Fail& fail, const std::string& what) {
-  static int8_t table[256];
-  static bool init = [] {
-    std::memset(table, -1, sizeof table);
-    const char* a = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    for (int i = 0; i < 64; ++i) table[uint8_t(a[i])] = int8_t(i);
-    return true;
-  }();
-  (void)init;
-  std::string out;
-  out.reserve(in.size() * 3 / 4);
-  uint32_t acc = 0;
-  int bits = 0;
-  for (char c : in) {
-    if (std::isspace(uint8_t(c))) continue;
-    if (c == '=') { acc = 0; bits = 0; continue; }  // padding: ends a chunk
-    int v = table[uint8_t(c)];
-    if (v < 0) fail("invalid base64 character in " + what);
-    acc = (acc << 6) | uint32_t(v);
-    bits += 6;
-    if (bits >= 8) {
-      bits -= 8;
-      out.push_back(char((acc >> bits) & 0xff));
-    }
-  }
-  return out;
-}
+// One DataArray of one piece, and the grid array its values go to.
+struct Entry {
+  pugi::xml_node node;
+  std::string what;
+  ValueSink::Kind kind;
+  size_t job = 0;  // its ArrayJob
+};
 
-std::string stripSpace(std::string_view s) {
-  std::string o;
-  o.reserve(s.size());
-  for (char c : s)
-    if (!std::isspace(uint8_t(c))) o.push_back(c);
-  return o;
-}
+struct PieceEntries {
+  int64_t np = 0, nc = 0;
+  int points = -1, connectivity = -1, offsets = -1, types = -1;  // entries
+  size_t offsetValues = 0, connectivityValues = 0;  // as stored
+  std::vector<std::pair<int, size_t>> pointData, cellData;  // entry, index in the grid's arrays
+};
 
 class VtuParser {
  public:
@@ -70,30 +64,10 @@ class VtuParser {
 
   // Pieces [first, first + count) only (count < 0: all); `pieces` gets how many the file has.
   UnstructuredGrid parse(int first = 0, int count = -1, int* pieces = nullptr) {
-    std::string text = mesh::readFileBytes(m_path);
-    // Raw appended data is not XML: cut it out before parsing.
-    size_t app = text.find("<AppendedData");
-    if (app != std::string::npos) {
-      size_t close = text.find('>', app);
-      if (close == std::string::npos) m_fail("unterminated <AppendedData> tag");
-      std::string tag = text.substr(app, close - app + 1);
-      m_appendedRaw = tag.find("\"raw\"") != std::string::npos || tag.find("'raw'") != std::string::npos;
-      size_t underscore = text.find('_', close);
-      if (underscore == std::string::npos) m_fail("<AppendedData> has no '_' marker");
-      if (m_appendedRaw) {
-        size_t end = text.rfind("</AppendedData>");
-        if (end == std::string::npos || end < underscore) end = text.size();
-        m_appended = text.substr(underscore + 1, end - underscore - 1);
-      } else {
-        size_t end = text.find('<', underscore);
-        m_appended = stripSpace(std::string_view(text).substr(underscore + 1, end - underscore - 1));
-      }
-      text.resize(close + 1);
-      text += "</AppendedData></VTKFile>";
-    }
+    m_file = mesh::MappedFile(m_path);
+    m_text = m_file.view();
     pugi::xml_document doc;
-    auto res = doc.load_buffer(text.data(), text.size());
-    if (!res) m_fail(std::string("XML error: ") + res.description() + " at byte " + std::to_string(res.offset));
+    parseHeader(doc);
     auto root = doc.child("VTKFile");
     if (!root) m_fail("no <VTKFile> element");
     if (std::string(root.attribute("type").value()) != "UnstructuredGrid")
@@ -112,27 +86,72 @@ class VtuParser {
     auto grid = root.child("UnstructuredGrid");
     if (!grid) m_fail("no <UnstructuredGrid> element");
     int n = 0;
+    std::vector<PieceEntries> chosen;
     for (auto piece : grid.children("Piece")) {
-      if (n >= first && (count < 0 || n < first + count)) readPiece(piece, g);
+      if (n >= first && (count < 0 || n < first + count)) chosen.push_back(collect(piece, g));
       ++n;
     }
     if (!n) m_fail("no <Piece> element");
     if (pieces) *pieces = n;
+    locate();
+    assemble(chosen, g);
     return g;
   }
 
  private:
-  void readPiece(pugi::xml_node piece, UnstructuredGrid& g) {
-    int64_t np = piece.attribute("NumberOfPoints").as_llong(-1);
-    int64_t nc = piece.attribute("NumberOfCells").as_llong(-1);
-    if (np < 0 || nc < 0) m_fail("Piece lacks NumberOfPoints or NumberOfCells");
-    size_t base = g.pointCount();
-    auto pts = piece.child("Points").child("DataArray");
-    if (np > 0 && !pts) m_fail("Piece has no <Points><DataArray>");
-    if (np > 0) {
-      auto p = readArray(pts, size_t(np), 3, "Points");
-      g.points.insert(g.points.end(), p.begin(), p.end());
+  // Raw appended data is not XML: the header before it is parsed alone.
+  void parseHeader(pugi::xml_document& doc) {
+    const size_t app = m_text.find("<AppendedData");
+    pugi::xml_parse_result res;
+    if (app == std::string_view::npos) {
+      res = doc.load_buffer_inplace(m_file.data(), m_file.size());
+    } else {
+      const size_t close = m_text.find('>', app);
+      if (close == std::string_view::npos) m_fail("unterminated <AppendedData> tag");
+      const std::string_view tag = m_text.substr(app, close - app + 1);
+      m_appendedRaw = tag.find("\"raw\"") != std::string_view::npos || tag.find("'raw'") != std::string_view::npos;
+      const size_t underscore = m_text.find('_', close);
+      if (underscore == std::string_view::npos) m_fail("<AppendedData> has no '_' marker");
+      size_t end;
+      if (m_appendedRaw) {
+        end = m_text.rfind("</AppendedData>");
+        if (end == std::string_view::npos || end < underscore) end = m_text.size();
+      } else {
+        end = m_text.find('<', underscore);
+        if (end == std::string_view::npos) end = m_text.size();
+      }
+      m_appendedAt = underscore + 1;
+      m_appended = m_text.substr(m_appendedAt, end - m_appendedAt);
+      if (!m_appendedRaw) {
+        // Offsets count characters without whitespace (VTK writes none inside).
+        m_appended = trim(m_appended);
+        if (std::find_if(m_appended.begin(), m_appended.end(), isSpace) != m_appended.end()) {
+          m_appendedPacked.reserve(m_appended.size());
+          for (char c : m_appended)
+            if (!isSpace(c)) m_appendedPacked.push_back(c);
+          m_appended = m_appendedPacked;
+        }
+      }
+      m_header.assign(m_text.substr(0, close + 1));
+      m_header += "</AppendedData></VTKFile>";
+      res = doc.load_buffer_inplace(m_header.data(), m_header.size());
     }
+    if (!res) m_fail(std::string("XML error: ") + res.description() + " at byte " + std::to_string(res.offset));
+  }
+
+  int add(pugi::xml_node node, std::string what, ValueSink::Kind kind) {
+    m_entries.push_back({node, std::move(what), kind});
+    return int(m_entries.size() - 1);
+  }
+
+  PieceEntries collect(pugi::xml_node piece, UnstructuredGrid& g) {
+    PieceEntries p;
+    p.np = piece.attribute("NumberOfPoints").as_llong(-1);
+    p.nc = piece.attribute("NumberOfCells").as_llong(-1);
+    if (p.np < 0 || p.nc < 0) m_fail("Piece lacks NumberOfPoints or NumberOfCells");
+    auto pts = piece.child("Points").child("DataArray");
+    if (p.np > 0 && !pts) m_fail("Piece has no <Points><DataArray>");
+    if (p.np > 0) p.points = add(pts, "Points", ValueSink::Kind::Double);
     pugi::xml_node conn, offs, types;
     for (auto a : piece.child("Cells").children("DataArray")) {
       std::string n = a.attribute("Name").value();
@@ -140,193 +159,382 @@ class VtuParser {
       else if (n == "offsets") offs = a;
       else if (n == "types") types = a;
     }
-    if (nc > 0 && (!conn || !offs || !types)) m_fail("<Cells> needs connectivity, offsets and types arrays");
-    if (nc > 0) {
-      auto o = readArray(offs, 0, 1, "offsets");
-      auto t = readArray(types, size_t(nc), 1, "types");
-      if (o.size() == size_t(nc) + 1 && o[0] == 0) o.erase(o.begin());
-      if (o.size() != size_t(nc)) m_fail("offsets has " + std::to_string(o.size()) + " entries, expected " + std::to_string(nc));
-      size_t total = o.empty() ? 0 : size_t(std::max(0.0, o.back()));
-      auto c = readArray(conn, total, 1, "connectivity");
-      int64_t cbase = int64_t(g.connectivity.size());
-      for (double v : c) g.connectivity.push_back(int64_t(v) + int64_t(base));
-      for (size_t i = 0; i < size_t(nc); ++i) {
-        if (t[i] < 0 || t[i] > 255) m_fail("cell type " + std::to_string(t[i]) + " out of range");
-        g.types.push_back(uint8_t(t[i]));
-        g.offsets.push_back(cbase + int64_t(o[i]));
+    if (p.nc > 0 && (!conn || !offs || !types)) m_fail("<Cells> needs connectivity, offsets and types arrays");
+    if (p.nc > 0) {  // in the file's order: the first bad one is the one reported
+      for (auto a : piece.child("Cells").children("DataArray")) {
+        if (a == conn) p.connectivity = add(conn, "connectivity", ValueSink::Kind::Int64);
+        else if (a == offs) p.offsets = add(offs, "offsets", ValueSink::Kind::Int64);
+        else if (a == types) p.types = add(types, "types", ValueSink::Kind::Byte);
       }
     }
-    auto readData = [&](pugi::xml_node node, std::vector<DataArray>& out, size_t tuples, const char* where) {
+    auto data = [&](pugi::xml_node node, std::vector<DataArray>& arrays, auto& out, const char* where) {
       for (auto a : node.children("DataArray")) {
-        DataArray d;
-        d.name = a.attribute("Name").value();
-        d.components = std::max(1, a.attribute("NumberOfComponents").as_int(1));
-        d.values = readArray(a, tuples, d.components, (std::string(where) + " '" + d.name + "'").c_str());
-        // Several pieces: append to the array of the same name.
-        auto it = std::find_if(out.begin(), out.end(), [&](const DataArray& x) { return x.name == d.name; });
-        if (it == out.end()) out.push_back(std::move(d));
-        else it->values.insert(it->values.end(), d.values.begin(), d.values.end());
+        const std::string name = a.attribute("Name").value();
+        const int comps = std::max(1, a.attribute("NumberOfComponents").as_int(1));
+        // Several pieces: appended to the array of the same name.
+        auto it = std::find_if(arrays.begin(), arrays.end(), [&](const DataArray& x) { return x.name == name; });
+        if (it == arrays.end()) {
+          arrays.push_back({name, comps, {}});
+          it = arrays.end() - 1;
+        }
+        out.push_back({add(a, std::string(where) + " '" + name + "'", ValueSink::Kind::Double), size_t(it - arrays.begin())});
       }
     };
-    readData(piece.child("PointData"), g.pointData, size_t(np), "point array");
-    readData(piece.child("CellData"), g.cellData, size_t(nc), "cell array");
+    data(piece.child("PointData"), g.pointData, p.pointData, "point array");
+    data(piece.child("CellData"), g.cellData, p.cellData, "cell array");
+    return p;
   }
 
-  uint64_t loadHeader(const std::string& b, size_t i) const {
-    size_t hs = m_header64 ? 8 : 4;
-    if ((i + 1) * hs > b.size()) m_fail("binary block header truncated");
-    if (m_header64) return load<uint64_t>(b.data() + i * hs);
-    return load<uint32_t>(b.data() + i * hs);
+  // Finds every entry's bytes, decodes the base64 ones (all threads) and
+  // reads each array's header: afterwards each job knows its value count.
+  void locate() {
+    m_jobs.resize(m_entries.size());
+    std::vector<std::pair<size_t, mesh::Base64Plan>> plans;  // job, plan
+    std::vector<std::string_view> texts;
+    for (size_t e = 0; e < m_entries.size(); ++e) {
+      Entry& en = m_entries[e];
+      en.job = e;
+      ArrayJob& job = m_jobs[e];
+      job.source.what = en.what;
+      const std::string type = en.node.attribute("type").value();
+      if (!mesh::parseScalar(type, job.source.type)) m_fail(en.what + ": unknown DataArray type '" + type + "'");
+      const std::string format = en.node.attribute("format").value();
+      if (format == "ascii") {
+        readAscii(en, job);
+      } else if (format == "binary") {
+        std::string_view t = trim(en.node.child_value());
+        job.source.where = "inline data at byte " + std::to_string(fileOffset(t.data()));
+        if (std::find_if(t.begin(), t.end(), isSpace) != t.end()) t = packed(t);
+        plans.emplace_back(e, plan(t, en.what));
+        texts.push_back(t);
+      } else if (format == "appended") {
+        const size_t o = appendedOffset(en);
+        job.source.where = "appended data at byte " + std::to_string(m_appendedAt + o);
+        if (m_appendedRaw) {
+          describe(job, reinterpret_cast<const uint8_t*>(m_appended.data()) + o, m_appended.size() - o);
+        } else {
+          std::string_view t = m_appended.substr(o);
+          t = t.substr(0, base64Extent(t, en.what));
+          plans.emplace_back(e, plan(t, en.what));
+          texts.push_back(t);
+        }
+      } else {
+        m_fail(en.what + ": unknown format '" + format + "'");
+      }
+    }
+    if (plans.empty()) return;
+    // Base64: every segment of every array is a task.
+    std::vector<std::pair<size_t, size_t>> segments;  // plan, segment
+    for (size_t p = 0; p < plans.size(); ++p) {
+      m_jobs[plans[p].first].owned.resize(plans[p].second.bytes);
+      for (size_t s = 0; s < plans[p].second.segments.size(); ++s) segments.emplace_back(p, s);
+    }
+    auto bad = std::make_unique<std::atomic<bool>[]>(plans.size());
+    std::atomic<size_t> next{0};
+    auto work = [&](int) {
+      for (size_t k; (k = next.fetch_add(1)) < segments.size();) {
+        const auto [p, s] = segments[k];
+        if (!mesh::decodeBase64Segment(texts[p], plans[p].second.segments[s], m_jobs[plans[p].first].owned.data()))
+          bad[p] = true;
+      }
+    };
+    const int T = std::max(1, std::min<int>(threads(), int(segments.size())));
+    if (T == 1) work(0);
+    else render::WorkerPool(T).run(work);
+    for (size_t p = 0; p < plans.size(); ++p) {
+      ArrayJob& job = m_jobs[plans[p].first];
+      if (bad[p]) m_fail("invalid base64 character in " + job.source.what);
+      describe(job, job.owned.data(), job.owned.size());
+    }
+    m_appendedPacked = std::string();
   }
-  template <class T>
-  T load(const char* p) const {
-    T v;
-    std::memcpy(&v, p, sizeof(T));
-    if ((std::endian::native == std::endian::big) != m_bigEndian && sizeof(T) > 1) {
-      auto* c = reinterpret_cast<unsigned char*>(&v);
-      std::reverse(c, c + sizeof(T));
+
+  mesh::Base64Plan plan(std::string_view t, const std::string& what) {
+    mesh::Base64Plan p = mesh::planBase64(t);
+    if (p.badAt != SIZE_MAX) m_fail("invalid base64 character in " + what);
+    return p;
+  }
+
+  std::string_view packed(std::string_view t) {
+    m_packed.emplace_back();
+    std::string& s = m_packed.back();
+    s.reserve(t.size());
+    for (char c : t)
+      if (!isSpace(c)) s.push_back(c);
+    return s;
+  }
+
+  size_t fileOffset(const char* p) const {
+    if (p >= m_text.data() && p <= m_text.data() + m_text.size()) return size_t(p - m_text.data());
+    if (p >= m_header.data() && p <= m_header.data() + m_header.size()) return size_t(p - m_header.data());
+    return 0;
+  }
+
+  size_t appendedOffset(const Entry& en) {
+    auto off = en.node.attribute("offset");
+    if (!off) m_fail(en.what + ": appended array without offset");
+    const std::string ov = off.value();
+    if (ov.empty() || ov.find_first_not_of("0123456789 ") != std::string::npos)
+      m_fail(en.what + ": appended offset '" + ov.substr(0, 30) + "' is not a non-negative integer");
+    const size_t o = size_t(off.as_ullong());
+    if (o > m_appended.size()) m_fail(en.what + ": appended offset " + std::to_string(o) + " beyond the data");
+    return o;
+  }
+
+  size_t headerSize() const { return m_header64 ? 8 : 4; }
+
+  uint64_t loadHeader(const uint8_t* b, size_t size, size_t i) const {
+    const size_t hs = headerSize();
+    if ((i + 1) * hs > size) m_fail("binary block header truncated");
+    uint64_t v = 0;
+    if (m_header64) {
+      std::memcpy(&v, b + i * hs, 8);
+      if (swap()) v = __builtin_bswap64(v);
+    } else {
+      uint32_t u;
+      std::memcpy(&u, b + i * hs, 4);
+      v = swap() ? __builtin_bswap32(u) : u;
     }
     return v;
   }
+  bool swap() const { return (std::endian::native == std::endian::big) != m_bigEndian; }
 
-  // Decodes one binary array's bytes from a header-prefixed (and possibly
-  // compressed) block. `raw` holds the bytes when they are not base64.
-  std::string decodeBlock(std::string_view encoded, bool isBase64, const std::string& what) {
-    size_t hs = m_header64 ? 8 : 4;
-    std::string bytes, packed;
-    if (isBase64 && encoded.size() && (std::isspace(uint8_t(encoded.front())) || std::isspace(uint8_t(encoded.back())))) {
-      packed = stripSpace(encoded);
-      encoded = packed;
-    }
-    if (!isBase64) {
-      bytes.assign(encoded);
-    } else if (!m_compressed) {
-      bytes = base64Decode(encoded, m_fail, what);  // '=' handling covers separate chunks
-    } else {
-      // The header and the compressed blocks are two separate base64 chunks.
-      std::string first = base64Decode(encoded.substr(0, std::min(encoded.size(), ((hs + 2) / 3) * 4)), m_fail, what);
-      uint64_t nb = loadHeader(first, 0);
-      if (nb > encoded.size()) m_fail(what + ": compressed block count " + std::to_string(nb) + " beyond the data");
-      size_t hlen = size_t(3 + nb) * hs, hchars = ((hlen + 2) / 3) * 4;
-      if (hchars > encoded.size()) m_fail(what + ": compressed header truncated");
-      std::string head = base64Decode(encoded.substr(0, hchars), m_fail, what);
-      std::string rest = base64Decode(encoded.substr(hchars), m_fail, what);
-      head.resize(hlen);
-      bytes = head + rest;
-    }
+  // How many characters of appended base64 one array takes: its header
+  // (VTK encodes a compressed array's header as a chunk of its own) and
+  // its data, from the sizes the header gives.
+  size_t base64Extent(std::string_view t, const std::string& what) {
+    const size_t hs = headerSize();
+    auto decodePrefix = [&](size_t bytes) {
+      const size_t chars = (bytes + 2) / 3 * 4;
+      if (chars > t.size()) m_fail(what + ": binary block header truncated");
+      auto p = mesh::planBase64(t.substr(0, chars));
+      std::vector<uint8_t> out(p.bytes);
+      for (auto& s : p.segments)
+        if (!mesh::decodeBase64Segment(t, s, out.data())) m_fail("invalid base64 character in " + what);
+      if (p.badAt != SIZE_MAX || out.size() < bytes) m_fail("invalid base64 character in " + what);
+      return out;
+    };
+    const size_t room = t.size() / 4 * 3 + 3;
     if (!m_compressed) {
-      const uint64_t n = loadHeader(bytes, 0);
-      if (n > bytes.size() - hs)  // (no overflow: loadHeader checked bytes.size() >= hs)
-        m_fail(what + ": binary block says " + std::to_string(n) + " bytes, only " + std::to_string(bytes.size() - hs) + " present");
-      return bytes.substr(hs, size_t(n));
+      const auto head = decodePrefix(hs);
+      const uint64_t n = loadHeader(head.data(), head.size(), 0);
+      if (n > room) m_fail(what + ": binary block says " + std::to_string(n) + " bytes, beyond the data");
+      const size_t chars = (hs + 2) / 3 * 4;
+      if (t[chars - 1] == '=') return std::min(t.size(), chars + (size_t(n) + 2) / 3 * 4);  // two chunks
+      return std::min(t.size(), (hs + size_t(n) + 2) / 3 * 4);
     }
-    // Every size from the file is checked against the bytes present before
-    // anything is allocated, in arithmetic that cannot wrap.
-    const uint64_t nb = loadHeader(bytes, 0), bs = loadHeader(bytes, 1), last = loadHeader(bytes, 2);
-    if (nb > bytes.size() / hs) m_fail(what + ": compressed block count " + std::to_string(nb) + " beyond the data");
-    if (last > bs) m_fail(what + ": last block of " + std::to_string(last) + " bytes, larger than the block size " + std::to_string(bs));
-    size_t pos = size_t(3 + nb) * hs;
-    if (pos > bytes.size()) m_fail(what + ": compressed header truncated");
-    // zlib expands at most 1032:1: a block's size cannot exceed that of its compressed bytes.
-    constexpr uint64_t kMaxRatio = 1032;
+    const uint64_t nb = loadHeader(decodePrefix(hs).data(), hs, 0);
+    if (nb > room / hs) m_fail(what + ": compressed block count " + std::to_string(nb) + " beyond the data");
+    const size_t hlen = size_t(3 + nb) * hs;
+    const auto head = decodePrefix(hlen);
     uint64_t total = 0;
-    {
-      size_t at = pos;
-      for (uint64_t i = 0; i < nb; ++i) {
-        const uint64_t cs = loadHeader(bytes, size_t(3 + i));
-        const uint64_t us = (i + 1 == nb && last) ? last : bs;
-        if (cs > bytes.size() - at) m_fail(what + ": compressed block " + std::to_string(i) + " truncated");
-        if (us > kMaxRatio * cs + 64)
-          m_fail(what + ": compressed block " + std::to_string(i) + " claims " + std::to_string(us) + " bytes from " +
-                 std::to_string(cs) + " compressed");
-        at += size_t(cs);
-        total += us;  // <= nb * 2^32 * ... bounded by the ratio check above: no wrap
-      }
-    }
-    std::string out;
-    out.resize(size_t(total));
-    size_t o = 0;
     for (uint64_t i = 0; i < nb; ++i) {
-      const uint64_t cs = loadHeader(bytes, size_t(3 + i));
-      const uint64_t us = (i + 1 == nb && last) ? last : bs;
-      uLongf dest = uLongf(us);
-      int rc = uncompress(reinterpret_cast<Bytef*>(out.data() + o), &dest,
-                          reinterpret_cast<const Bytef*>(bytes.data() + pos), uLong(cs));
-      if (rc != Z_OK || dest != us)
-        m_fail(what + ": corrupt zlib block " + std::to_string(i) + " (" + (rc == Z_OK ? "wrong size" : zError(rc)) + ")");
-      pos += size_t(cs);
-      o += size_t(us);
+      const uint64_t cs = loadHeader(head.data(), head.size(), size_t(3 + i));
+      if (cs > room) m_fail(what + ": compressed block " + std::to_string(i) + " truncated");
+      total += cs;
     }
-    return out;
+    if (total > room) m_fail(what + ": compressed blocks truncated");
+    const size_t hchars = (hlen + 2) / 3 * 4;
+    if (hlen % 3 == 0 || t[hchars - 1] == '=') return std::min(t.size(), hchars + (size_t(total) + 2) / 3 * 4);
+    return std::min(t.size(), (hlen + size_t(total) + 2) / 3 * 4);
   }
 
-  // Reads a DataArray into doubles; `tuples` 0 means "whatever is there".
-  std::vector<double> readArray(pugi::xml_node a, size_t tuples, int comps, const std::string& what) {
-    std::string type = a.attribute("type").value();
-    int ts = scalarSize(type);
-    if (ts < 0) m_fail(what + ": unknown DataArray type '" + type + "'");
-    std::string format = a.attribute("format").value();
-    std::vector<double> out;
-    size_t expect = tuples * size_t(comps);
-    if (format == "ascii") {
-      std::string_view t = a.child_value();
-      const char* p = t.data();
-      const char* e = p + t.size();
-      while (true) {
-        while (p < e && std::isspace(uint8_t(*p))) ++p;
-        if (p >= e) break;
-        double v;
-        auto [q, ec] = std::from_chars(p, e, v);
-        if (ec != std::errc()) {
-          char* end = nullptr;
-          std::string tok(p, std::find_if(p, e, [](char c) { return std::isspace(uint8_t(c)); }));
-          v = std::strtod(tok.c_str(), &end);
-          if (end != tok.c_str() + tok.size()) m_fail(what + ": bad ascii value '" + tok.substr(0, 30) + "'");
-          q = p + tok.size();
-        }
-        out.push_back(v);
-        p = q;
-      }
-    } else {
-      std::string bytes;
-      if (format == "binary") {
-        bytes = decodeBlock(a.child_value(), true, what);
-      } else if (format == "appended") {
-        auto off = a.attribute("offset");
-        if (!off) m_fail(what + ": appended array without offset");
-        const std::string ov = off.value();
-        if (ov.empty() || ov.find_first_not_of("0123456789 ") != std::string::npos)
-          m_fail(what + ": appended offset '" + ov.substr(0, 30) + "' is not a non-negative integer");
-        size_t o = size_t(off.as_ullong());
-        if (o > m_appended.size()) m_fail(what + ": appended offset " + std::to_string(o) + " beyond the data");
-        bytes = decodeBlock(std::string_view(m_appended).substr(o), !m_appendedRaw, what);
-      } else {
-        m_fail(what + ": unknown format '" + format + "'");
-      }
-      size_t n = bytes.size() / size_t(ts);
-      out.resize(n);
-      const char* p = bytes.data();
-      for (size_t i = 0; i < n; ++i, p += ts) {
-        if (type == "Float32") out[i] = load<float>(p);
-        else if (type == "Float64") out[i] = load<double>(p);
-        else if (type == "Int8") out[i] = int8_t(*p);
-        else if (type == "UInt8") out[i] = uint8_t(*p);
-        else if (type == "Int16") out[i] = load<int16_t>(p);
-        else if (type == "UInt16") out[i] = load<uint16_t>(p);
-        else if (type == "Int32") out[i] = load<int32_t>(p);
-        else if (type == "UInt32") out[i] = load<uint32_t>(p);
-        else if (type == "Int64") out[i] = double(load<int64_t>(p));
-        else out[i] = double(load<uint64_t>(p));
-      }
+  // Reads one array's header from its bytes (`size`: what is there up to
+  // the end of the data) and fills in the job's source. Every size from the
+  // file is checked against the bytes present before anything is
+  // allocated, in arithmetic that cannot wrap.
+  void describe(ArrayJob& job, const uint8_t* b, size_t size) {
+    EncodedArray& a = job.source;
+    const std::string& what = a.what;
+    const size_t hs = headerSize(), ts = mesh::scalarBytes(a.type);
+    a.swap = swap();
+    if (!m_compressed) {
+      const uint64_t n = loadHeader(b, size, 0);
+      if (n > size - hs)  // (no overflow: loadHeader checked size >= hs)
+        m_fail(what + ": binary block says " + std::to_string(n) + " bytes, only " + std::to_string(size - hs) + " present");
+      a.bytes = b + hs;
+      a.size = size_t(n);
+      a.values = a.size / ts;
+      return;
     }
-    if (expect && out.size() < expect)
-      m_fail(what + ": has " + std::to_string(out.size()) + " values, expected " + std::to_string(expect) + " (truncated?)");
-    if (expect) out.resize(expect);
-    return out;
+    const uint64_t nb = loadHeader(b, size, 0), bs = loadHeader(b, size, 1), last = loadHeader(b, size, 2);
+    if (nb > size / hs) m_fail(what + ": compressed block count " + std::to_string(nb) + " beyond the data");
+    if (last > bs) m_fail(what + ": last block of " + std::to_string(last) + " bytes, larger than the block size " + std::to_string(bs));
+    const size_t pos = size_t(3 + nb) * hs;
+    if (pos > size) m_fail(what + ": compressed header truncated");
+    // zlib expands at most 1032:1: a block's size cannot exceed that of its compressed bytes.
+    constexpr uint64_t kMaxRatio = 1032;
+    a.bytes = b + pos;
+    a.blocks.resize(size_t(nb));
+    size_t at = 0;
+    uint64_t total = 0;
+    for (uint64_t i = 0; i < nb; ++i) {
+      const uint64_t cs = loadHeader(b, size, size_t(3 + i));
+      const uint64_t us = (i + 1 == nb && last) ? last : bs;
+      if (cs > size - pos - at) m_fail(what + ": compressed block " + std::to_string(i) + " truncated");
+      if (us > kMaxRatio * cs + 64)
+        m_fail(what + ": compressed block " + std::to_string(i) + " claims " + std::to_string(us) + " bytes from " +
+               std::to_string(cs) + " compressed");
+      a.blocks[size_t(i)] = {at, size_t(cs), size_t(total), size_t(us)};
+      at += size_t(cs);
+      total += us;  // bounded by the ratio check above: no wrap
+    }
+    a.size = at;
+    a.values = size_t(total) / ts;
+  }
+
+  void readAscii(const Entry& en, ArrayJob& job) {
+    std::string_view t = en.node.child_value();
+    const char* p = t.data();
+    const char* e = p + t.size();
+    std::vector<double> out;
+    while (true) {
+      while (p < e && isSpace(*p)) ++p;
+      if (p >= e) break;
+      double v;
+      auto [q, ec] = std::from_chars(p, e, v);
+      if (ec != std::errc() || (q < e && !isSpace(*q))) {
+        char* end = nullptr;
+        std::string tok(p, std::find_if(p, e, isSpace));
+        v = std::strtod(tok.c_str(), &end);
+        if (end != tok.c_str() + tok.size()) m_fail(en.what + ": bad ascii value '" + tok.substr(0, 30) + "'");
+        q = p + tok.size();
+      }
+      out.push_back(v);
+      p = q;
+    }
+    job.owned.resize(out.size() * sizeof(double));
+    if (!out.empty()) std::memcpy(job.owned.data(), out.data(), job.owned.size());
+    job.source.type = mesh::Scalar::Float64;
+    job.source.swap = false;
+    job.source.bytes = job.owned.data();
+    job.source.size = job.owned.size();
+    job.source.values = out.size();
+    job.source.where = "ascii data at byte " + std::to_string(fileOffset(t.data()));
+  }
+
+  // At least `expect` values (the rest are ignored).
+  void need(const ArrayJob& job, size_t expect) const {
+    if (job.source.values < expect)
+      m_fail(job.source.what + ": has " + std::to_string(job.source.values) + " values, expected " + std::to_string(expect) +
+             " (truncated?)");
+  }
+
+  static int threads() { return defaultThreadCount(); }
+
+  // Sizes the grid's arrays for the chosen pieces, decodes every array into
+  // them, then fixes up what depends on decoded values (offsets, and the
+  // connectivity's length, which the offsets give).
+  void assemble(std::vector<PieceEntries>& pieces, UnstructuredGrid& g) {
+    size_t np = 0, nc = 0, offs = 0, conn = 0;
+    std::vector<size_t> pointTotals(g.pointData.size()), cellTotals(g.cellData.size());
+    for (auto& p : pieces) {
+      if (p.points >= 0) need(m_jobs[size_t(p.points)], size_t(p.np) * 3);
+      if (p.nc > 0) {
+        need(m_jobs[size_t(p.types)], size_t(p.nc));
+        offs += m_jobs[size_t(p.offsets)].source.values;
+        conn += m_jobs[size_t(p.connectivity)].source.values;
+      }
+      for (auto [e, i] : p.pointData) {
+        const size_t want = size_t(p.np) * size_t(g.pointData[i].components);
+        need(m_jobs[size_t(e)], want);
+        pointTotals[i] += want;
+      }
+      for (auto [e, i] : p.cellData) {
+        const size_t want = size_t(p.nc) * size_t(g.cellData[i].components);
+        need(m_jobs[size_t(e)], want);
+        cellTotals[i] += want;
+      }
+      np += size_t(p.np);
+      nc += size_t(p.nc);
+    }
+    g.points.resize(3 * np);
+    g.types.resize(nc);
+    g.offsets.resize(1 + offs);
+    g.connectivity.resize(conn);
+    for (size_t i = 0; i < g.pointData.size(); ++i) g.pointData[i].values.resize(pointTotals[i]);
+    for (size_t i = 0; i < g.cellData.size(); ++i) g.cellData[i].values.resize(cellTotals[i]);
+    // Where each piece's values go.
+    size_t pointAt = 0, cellAt = 0, offsAt = 1, connAt = 0;
+    std::vector<size_t> pointDataAt(g.pointData.size()), cellDataAt(g.cellData.size());
+    for (auto& p : pieces) {
+      auto sink = [&](int e, void* data, size_t count, int64_t add = 0) {
+        m_jobs[size_t(e)].sink = {m_entries[size_t(e)].kind, data, count, add};
+      };
+      if (p.points >= 0) sink(p.points, g.points.data() + 3 * pointAt, 3 * size_t(p.np));
+      if (p.nc > 0) {
+        sink(p.types, g.types.data() + cellAt, size_t(p.nc));
+        const size_t no = m_jobs[size_t(p.offsets)].source.values, nk = m_jobs[size_t(p.connectivity)].source.values;
+        p.offsetValues = no;
+        p.connectivityValues = nk;
+        sink(p.offsets, g.offsets.data() + offsAt, no);
+        sink(p.connectivity, g.connectivity.data() + connAt, nk, int64_t(pointAt));
+        offsAt += no;
+        connAt += nk;
+      }
+      for (auto [e, i] : p.pointData) {
+        const size_t want = size_t(p.np) * size_t(g.pointData[i].components);
+        sink(e, g.pointData[i].values.data() + pointDataAt[i], want);
+        pointDataAt[i] += want;
+      }
+      for (auto [e, i] : p.cellData) {
+        const size_t want = size_t(p.nc) * size_t(g.cellData[i].components);
+        sink(e, g.cellData[i].values.data() + cellDataAt[i], want);
+        cellDataAt[i] += want;
+      }
+      pointAt += size_t(p.np);
+      cellAt += size_t(p.nc);
+    }
+    mesh::decodeArrays(m_jobs, threads(), m_path);
+    // The input is no longer needed: give it back before the grid is checked.
+    m_jobs.clear();
+    m_file.release();
+    m_header = std::string();
+    fixOffsets(pieces, g);
+  }
+
+  // Each piece's offsets (nc of them, or nc + 1 from a leading 0) become
+  // the grid's, shifted past the pieces before; its connectivity is cut to
+  // what its last offset uses and moved up behind theirs.
+  void fixOffsets(const std::vector<PieceEntries>& pieces, UnstructuredGrid& g) {
+    size_t read = 1, write = 1, connRead = 0, connWrite = 0;
+    for (auto& p : pieces) {
+      if (p.nc <= 0) continue;
+      const size_t nc = size_t(p.nc);
+      const size_t n = p.offsetValues, k = p.connectivityValues;
+      int64_t* o = g.offsets.data() + read;
+      size_t skip = 0;
+      if (n == nc + 1 && o[0] == 0) skip = 1;
+      if (n - skip != nc) m_fail("offsets has " + std::to_string(n - skip) + " entries, expected " + std::to_string(nc));
+      const int64_t lastOffset = nc ? o[skip + nc - 1] : 0;
+      const size_t total = size_t(std::max<int64_t>(0, lastOffset));
+      if (k < total)
+        m_fail("connectivity: has " + std::to_string(k) + " values, expected " + std::to_string(total) + " (truncated?)");
+      const int64_t base = int64_t(connWrite);
+      for (size_t i = 0; i < nc; ++i) {
+        const int64_t v = o[skip + i];
+        g.offsets[write + i] = v >= 0 && v <= INT64_MAX - base ? v + base : v;
+      }
+      if (connWrite != connRead)
+        std::memmove(g.connectivity.data() + connWrite, g.connectivity.data() + connRead, total * sizeof(int64_t));
+      read += n;
+      write += nc;
+      connRead += k;
+      connWrite += total;
+    }
+    g.offsets.resize(write);
+    g.connectivity.resize(connWrite);
   }
 
   Fail m_fail;
-  std::string m_path, m_appended;
+  std::string m_path;
+  mesh::MappedFile m_file;
+  std::string_view m_text, m_appended;
+  std::string m_header, m_appendedPacked;
+  std::vector<std::string> m_packed;
+  size_t m_appendedAt = 0;
+  std::vector<Entry> m_entries;
+  std::vector<ArrayJob> m_jobs;
   bool m_appendedRaw = false, m_bigEndian = false, m_header64 = false, m_compressed = false;
 };
 
