@@ -1,0 +1,54 @@
+// Times readMesh() on one file (bench/big_mesh.sh runs it once per round, so
+// that each read has a process, and so a peak, of its own). Threads:
+// TETVR_THREADS, as for every tetvr program. Prints one line:
+//   read_s=<wall seconds> cpu_s=<user + system seconds, all threads> cells=<n> points=<n>
+//   peak_bytes=<VmHWM> before_bytes=<VmRSS before reading>
+// `tetvr_bench_read --threads` prints the thread count the readers use.
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include "tetvr/mesh.hpp"
+#include "tetvr/renderer.hpp"
+
+namespace {
+size_t statusBytes(const char* key) {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind(key, 0) == 0) return size_t(std::stoull(line.substr(line.find(':') + 1))) * 1024;
+  return 0;
+}
+double cpuSeconds() {
+  rusage u {};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: %s MESH\n", argv[0]);
+    return 2;
+  }
+  try {
+    if (std::string(argv[1]) == "--threads") {
+      std::printf("%d\n", tetvr::defaultThreadCount());
+      return 0;
+    }
+    const size_t before = statusBytes("VmRSS:");
+    const double c0 = cpuSeconds();
+    const auto t0 = std::chrono::steady_clock::now();
+    const tetvr::UnstructuredGrid g = tetvr::readMesh(argv[1]);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double cpu = cpuSeconds() - c0;
+    std::printf("read_s=%.3f cpu_s=%.3f cells=%zu points=%zu peak_bytes=%zu before_bytes=%zu\n", s, cpu, g.cellCount(),
+                g.pointCount(), statusBytes("VmHWM:"), before);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 1;
+  }
+}
