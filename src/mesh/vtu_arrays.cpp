@@ -251,7 +251,7 @@ class Decoder {
   }
 
   [[noreturn]] void fail(const EncodedArray& a, const std::string& what) const {
-    throw InputError(m_file + ": " + a.what + ": " + what + " (" + a.where + ")");
+    throw InputError(m_file + ": " + a.what + ": " + what + ", " + a.where);
   }
 
   void put(const ArrayJob& job, const uint8_t* src, size_t n, size_t at) const {

@@ -283,9 +283,9 @@ class VtuParser {
 
   size_t headerSize() const { return m_header64 ? 8 : 4; }
 
-  uint64_t loadHeader(const uint8_t* b, size_t size, size_t i) const {
+  uint64_t loadHeader(const uint8_t* b, size_t size, size_t i, const std::string& what) const {
     const size_t hs = headerSize();
-    if ((i + 1) * hs > size) m_fail("binary block header truncated");
+    if ((i + 1) * hs > size) m_fail(what + ": binary block header truncated");
     uint64_t v = 0;
     if (m_header64) {
       std::memcpy(&v, b + i * hs, 8);
@@ -317,19 +317,19 @@ class VtuParser {
     const size_t room = t.size() / 4 * 3 + 3;
     if (!m_compressed) {
       const auto head = decodePrefix(hs);
-      const uint64_t n = loadHeader(head.data(), head.size(), 0);
+      const uint64_t n = loadHeader(head.data(), head.size(), 0, what);
       if (n > room) m_fail(what + ": binary block says " + std::to_string(n) + " bytes, beyond the data");
       const size_t chars = (hs + 2) / 3 * 4;
       if (t[chars - 1] == '=') return std::min(t.size(), chars + (size_t(n) + 2) / 3 * 4);  // two chunks
       return std::min(t.size(), (hs + size_t(n) + 2) / 3 * 4);
     }
-    const uint64_t nb = loadHeader(decodePrefix(hs).data(), hs, 0);
+    const uint64_t nb = loadHeader(decodePrefix(hs).data(), hs, 0, what);
     if (nb > room / hs) m_fail(what + ": compressed block count " + std::to_string(nb) + " beyond the data");
     const size_t hlen = size_t(3 + nb) * hs;
     const auto head = decodePrefix(hlen);
     uint64_t total = 0;
     for (uint64_t i = 0; i < nb; ++i) {
-      const uint64_t cs = loadHeader(head.data(), head.size(), size_t(3 + i));
+      const uint64_t cs = loadHeader(head.data(), head.size(), size_t(3 + i), what);
       if (cs > room) m_fail(what + ": compressed block " + std::to_string(i) + " truncated");
       total += cs;
     }
@@ -346,22 +346,24 @@ class VtuParser {
   void describe(ArrayJob& job, const uint8_t* b, size_t size) {
     EncodedArray& a = job.source;
     const std::string& what = a.what;
+    // The checks' messages say where the array's data are.
+    auto fail = [&](const std::string& m) { m_fail(m + ", " + a.where); };
     const size_t hs = headerSize(), ts = mesh::scalarBytes(a.type);
     a.swap = swap();
     if (!m_compressed) {
-      const uint64_t n = loadHeader(b, size, 0);
+      const uint64_t n = loadHeader(b, size, 0, what);
       if (n > size - hs)  // (no overflow: loadHeader checked size >= hs)
-        m_fail(what + ": binary block says " + std::to_string(n) + " bytes, only " + std::to_string(size - hs) + " present");
+        fail(what + ": binary block says " + std::to_string(n) + " bytes, only " + std::to_string(size - hs) + " present");
       a.bytes = b + hs;
       a.size = size_t(n);
       a.values = a.size / ts;
       return;
     }
-    const uint64_t nb = loadHeader(b, size, 0), bs = loadHeader(b, size, 1), last = loadHeader(b, size, 2);
-    if (nb > size / hs) m_fail(what + ": compressed block count " + std::to_string(nb) + " beyond the data");
-    if (last > bs) m_fail(what + ": last block of " + std::to_string(last) + " bytes, larger than the block size " + std::to_string(bs));
+    const uint64_t nb = loadHeader(b, size, 0, what), bs = loadHeader(b, size, 1, what), last = loadHeader(b, size, 2, what);
+    if (nb > size / hs) fail(what + ": compressed block count " + std::to_string(nb) + " beyond the data");
+    if (last > bs) fail(what + ": last block of " + std::to_string(last) + " bytes, larger than the block size " + std::to_string(bs));
     const size_t pos = size_t(3 + nb) * hs;
-    if (pos > size) m_fail(what + ": compressed header truncated");
+    if (pos > size) fail(what + ": compressed header truncated");
     // zlib expands at most 1032:1: a block's size cannot exceed that of its compressed bytes.
     constexpr uint64_t kMaxRatio = 1032;
     a.bytes = b + pos;
@@ -369,11 +371,11 @@ class VtuParser {
     size_t at = 0;
     uint64_t total = 0;
     for (uint64_t i = 0; i < nb; ++i) {
-      const uint64_t cs = loadHeader(b, size, size_t(3 + i));
+      const uint64_t cs = loadHeader(b, size, size_t(3 + i), what);
       const uint64_t us = (i + 1 == nb && last) ? last : bs;
-      if (cs > size - pos - at) m_fail(what + ": compressed block " + std::to_string(i) + " truncated");
+      if (cs > size - pos - at) fail(what + ": compressed block " + std::to_string(i) + " truncated");
       if (us > kMaxRatio * cs + 64)
-        m_fail(what + ": compressed block " + std::to_string(i) + " claims " + std::to_string(us) + " bytes from " +
+        fail(what + ": compressed block " + std::to_string(i) + " claims " + std::to_string(us) + " bytes from " +
                std::to_string(cs) + " compressed");
       a.blocks[size_t(i)] = {at, size_t(cs), size_t(total), size_t(us)};
       at += size_t(cs);
@@ -417,7 +419,7 @@ class VtuParser {
   void need(const ArrayJob& job, size_t expect) const {
     if (job.source.values < expect)
       m_fail(job.source.what + ": has " + std::to_string(job.source.values) + " values, expected " + std::to_string(expect) +
-             " (truncated?)");
+             " (truncated?), " + job.source.where);
   }
 
   static int threads() { return defaultThreadCount(); }
