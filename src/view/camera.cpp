@@ -1,6 +1,9 @@
 #include "tetvr/camera.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <utility>
 #include <nlohmann/json.hpp>
 
 #include "io/json_input.hpp"
@@ -16,15 +19,38 @@ void Camera::zoom(double f) {
   else viewAngle = 2.0 * std::atan(std::tan(viewAngle * M_PI / 360.0) / f) * 180.0 / M_PI;
 }
 
+// Coordinates beyond this are refused: the projection squares distances and
+// takes cross products in double, which overflow near 1e154; 1e100 is far
+// beyond any float32 mesh coordinate (3.4e38) and leaves that headroom.
+constexpr double kMaxCameraCoordinate = 1e100;
+
+namespace {
+// |v| without overflow or underflow in the squares (v scaled by its largest component).
+double safeLength(Vec3 v) {
+  const double m = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+  return m > 0 ? m * length(Vec3(v.x / m, v.y / m, v.z / m)) : 0.0;
+}
+}  // namespace
+
 void Camera::validate(const std::string& source) const {
   auto fail = [&](const std::string& w) { throw InputError(source + ": " + w); };
-  for (Vec3 v : {position, focalPoint, viewUp})
-    for (int i = 0; i < 3; ++i)
-      if (!std::isfinite(v[i])) fail("camera has a non-finite coordinate");
-  Vec3 d = focalPoint - position;
-  if (length(d) == 0) fail("camera position equals its focal point");
-  if (length(cross(d, viewUp)) <= 1e-12 * length(d) * length(viewUp)) fail("view_up is parallel to the view direction");
-  if (parallel && !(parallelScale > 0)) fail("parallel_scale must be positive");
+  const std::pair<const char*, Vec3> vectors[] = {{"position", position}, {"focal_point", focalPoint}, {"view_up", viewUp}};
+  for (const auto& [name, v] : vectors)
+    for (int i = 0; i < 3; ++i) {
+      if (!std::isfinite(v[i])) fail(std::string("camera \"") + name + "\" has a non-finite coordinate");
+      if (std::abs(v[i]) > kMaxCameraCoordinate) {
+        char value[32];
+        std::snprintf(value, sizeof value, "%.3g", v[i]);
+        fail(std::string("camera \"") + name + "\" has a coordinate of magnitude " + value +
+             ": camera coordinates must lie within +-1e100");
+      }
+    }
+  const Vec3 d = focalPoint - position;
+  const double dl = safeLength(d), ul = safeLength(viewUp);
+  if (dl == 0) fail("camera position equals its focal point");
+  if (ul == 0) fail("view_up must not be zero");
+  if (safeLength(cross(Vec3(d.x / dl, d.y / dl, d.z / dl), Vec3(viewUp.x / ul, viewUp.y / ul, viewUp.z / ul))) <= 1e-12) fail("view_up is parallel to the view direction");
+  if (parallel && !(parallelScale > 0 && std::isfinite(parallelScale))) fail("parallel_scale must be a positive number");
   if (!parallel && !(viewAngle > 0 && viewAngle < 180)) fail("view_angle must lie in (0, 180) degrees");
 }
 
