@@ -20,7 +20,9 @@
 #include <condition_variable>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <mutex>
+#include <span>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -39,13 +41,50 @@ using namespace tetvr;
 
 namespace {
 
-using AnyArray = nb::ndarray<nb::numpy, nb::ro, nb::c_contig>;
 using StridedArray = nb::ndarray<nb::numpy, nb::ro>;
+// Packed copies of arrays an ArrayView cannot describe (a stride of 0, the
+// components not adjacent), kept alive for the call that reads them.
+using Keep = std::vector<std::vector<std::byte>>;
 
-// A numpy array as an ArrayView (no copy): `components` per tuple, the
-// components contiguous, any row stride. Throws TypeError / ValueError with
-// `what` named.
-ArrayView viewOf(const StridedArray& a, int components, const std::string& what) {
+// What `o` is, for a message: "float16 array of shape (3, 2)", "list".
+std::string describe(nb::handle o) {
+  if (nb::hasattr(o, "dtype") && nb::hasattr(o, "shape")) {
+    const nb::object dtype = o.attr("dtype"), shape = o.attr("shape");
+    return "an array of dtype " + std::string(nb::str(dtype).c_str()) + " and shape " + nb::str(shape).c_str();
+  }
+  return nb::type_name(o.type()).c_str();
+}
+
+// `o` as a numpy array of a native-endian integer or float dtype, else a
+// TypeError naming `what` (nanobind's own failure is a bare std::bad_cast).
+StridedArray arrayArg(nb::handle o, const std::string& what) {
+  StridedArray a;
+  if (!nb::try_cast(o, a))
+    throw nb::type_error((what + ": expected a numpy array of integers or floats (native byte order), got " +
+                          describe(o)).c_str());
+  return a;
+}
+
+// numpy's name of a DLPack dtype: "complex128", "int8", "bool".
+std::string dtypeName(const nb::dlpack::dtype& t) {
+  const char* kind = "unknown";
+  switch (nb::dlpack::dtype_code(t.code)) {
+    case nb::dlpack::dtype_code::Int: kind = "int"; break;
+    case nb::dlpack::dtype_code::UInt: kind = "uint"; break;
+    case nb::dlpack::dtype_code::Float: kind = "float"; break;
+    case nb::dlpack::dtype_code::Complex: kind = "complex"; break;
+    case nb::dlpack::dtype_code::Bool: return "bool";
+    default: break;
+  }
+  return kind + std::to_string(t.bits);
+}
+
+// A numpy array as an ArrayView: `components` per tuple, read in place when
+// numpy's strides fit the view (tuples any distance apart, the components
+// adjacent), else a packed copy in `keep`. numpy's stride 0 (np.broadcast_to)
+// is a real stride, while ArrayView's 0 means "packed": such arrays are
+// copied. Throws TypeError / ValueError with `what` named.
+ArrayView viewOf(const StridedArray& a, int components, const std::string& what, Keep& keep) {
   ArrayView v;
   const nb::dlpack::dtype t = a.dtype();
   if (t == nb::dtype<float>()) v.type = ScalarType::Float32;
@@ -54,23 +93,34 @@ ArrayView viewOf(const StridedArray& a, int components, const std::string& what)
   else if (t == nb::dtype<int64_t>()) v.type = ScalarType::Int64;
   else if (t == nb::dtype<uint32_t>()) v.type = ScalarType::UInt32;
   else if (t == nb::dtype<uint64_t>()) v.type = ScalarType::UInt64;
-  else throw nb::type_error((what + ": dtype not supported (float32/64, int32/64, uint32/64)").c_str());
+  else throw nb::type_error((what + ": dtype " + dtypeName(t) + " not supported (float32/64, int32/64, uint32/64)").c_str());
   const size_t item = v.elementSize();
   if (components == 1) {
-    if (a.ndim() != 1) throw std::invalid_argument(what + ": expected a 1-D array, got " + std::to_string(a.ndim()) + "-D");
-    v.count = a.shape(0);
-    v.stride = ptrdiff_t(a.stride(0)) * ptrdiff_t(item);
-  } else {
-    if (a.ndim() != 2 || a.shape(1) != size_t(components))
-      throw std::invalid_argument(what + ": expected shape (n, " + std::to_string(components) + ")");
-    if (a.shape(0) > 0 && a.stride(1) != 1)
-      throw std::invalid_argument(what + ": the " + std::to_string(components) + " components must be contiguous");
-    v.count = a.shape(0);
-    v.stride = ptrdiff_t(a.stride(0)) * ptrdiff_t(item);
+    if (a.ndim() != 1) throw nb::value_error((what + ": expected a 1-D array, got " + std::to_string(a.ndim()) + "-D").c_str());
+  } else if (a.ndim() != 2 || a.shape(1) != size_t(components)) {
+    std::string shape = "(";
+    for (size_t d = 0; d < a.ndim(); ++d) shape += (d ? ", " : "") + std::to_string(a.shape(d));
+    throw nb::value_error((what + ": expected shape (n, " + std::to_string(components) + "), got " + shape +
+                           (a.ndim() == 1 ? ",)" : ")")).c_str());
   }
+  v.count = a.shape(0);
   v.components = components;
   v.data = a.data();
-  if (v.count == 0) v.stride = 0;
+  const int64_t row = a.stride(0), col = components > 1 ? a.stride(1) : 1;
+  if (v.count <= 1 && col == 1) {
+    v.stride = 0;
+  } else if (row != 0 && col == 1) {
+    v.stride = ptrdiff_t(row) * ptrdiff_t(item);
+  } else {
+    std::vector<std::byte>& copy = keep.emplace_back(v.count * size_t(components) * item);
+    const auto* src = static_cast<const std::byte*>(a.data());
+    for (size_t i = 0; i < v.count; ++i)
+      for (int c = 0; c < components; ++c)
+        std::memcpy(copy.data() + (i * size_t(components) + size_t(c)) * item,
+                    src + (ptrdiff_t(i) * row + ptrdiff_t(c) * col) * ptrdiff_t(item), item);
+    v.data = copy.data();
+    v.stride = 0;
+  }
   return v;
 }
 
@@ -83,14 +133,16 @@ nb::ndarray<nb::numpy, T> arrayOf(std::vector<T>&& values, std::initializer_list
 }
 
 std::vector<double> doublesOf(const StridedArray& a, int components, const std::string& what) {
-  ArrayView v = viewOf(a, components, what);
+  Keep keep;
+  ArrayView v = viewOf(a, components, what, keep);
   std::vector<double> out(v.count * size_t(components));
   for (size_t i = 0; i < v.count; ++i)
     for (int c = 0; c < components; ++c) out[i * size_t(components) + size_t(c)] = v.at(i, c);
   return out;
 }
 std::vector<int64_t> integersOf(const StridedArray& a, const std::string& what) {
-  ArrayView v = viewOf(a, 1, what);
+  Keep keep;
+  ArrayView v = viewOf(a, 1, what, keep);
   if (v.type == ScalarType::Float32 || v.type == ScalarType::Float64)
     throw nb::type_error((what + ": expected an integer array").c_str());
   std::vector<int64_t> out(v.count);
@@ -122,18 +174,27 @@ Bounds boundsFrom(const std::array<double, 6>& a) {
   return b;
 }
 
+// `v` as a T, else a TypeError naming `what` and what was expected.
+template <class T>
+T argOf(nb::handle v, const std::string& what, const char* expected) {
+  T out{};
+  if (!nb::try_cast(v, out)) throw nb::type_error((what + ": expected " + expected + ", got " + describe(v)).c_str());
+  return out;
+}
+
 RenderOptions optionsFrom(const nb::dict& d) {
   RenderOptions o;
   for (auto [key, value] : d) {
-    const std::string k = nb::cast<std::string>(key);
-    auto i = [&] { return nb::cast<int>(value); };
+    const std::string k = argOf<std::string>(key, "render option", "a name");
+    auto i = [&] { return argOf<int>(value, k, "an integer"); };
+    auto text = [&] { return argOf<std::string>(value, k, "a string"); };
     if (k == "width") o.width = i();
     else if (k == "height") o.height = i();
     else if (k == "regions") o.regions = i();
-    else if (k == "early_termination") o.earlyTermination = nb::cast<double>(value);
-    else if (k == "interleave") o.interleave = parseInterleave(nb::cast<std::string>(value));
+    else if (k == "early_termination") o.earlyTermination = argOf<double>(value, k, "a number");
+    else if (k == "interleave") o.interleave = parseInterleave(text());
     else if (k == "distribution") {
-      const std::string s = nb::cast<std::string>(value);
+      const std::string s = text();
       if (s == "as-given" || s == "as_given") o.distribution = Distribution::AsGiven;
       else if (s == "round-robin" || s == "round_robin") o.distribution = Distribution::RoundRobin;
       else throw InputError("distribution '" + s + "': expected as-given or round-robin");
@@ -143,32 +204,137 @@ RenderOptions optionsFrom(const nb::dict& d) {
     else if (k == "sync_interval") o.syncInterval = i();
     else if (k == "threads") o.threads = i();
     else if (k == "band_rows") o.bandRows = i();
-    else if (k == "simd") o.simd = parseSimdPath(nb::cast<std::string>(value));
+    else if (k == "simd") o.simd = parseSimdPath(text());
     else throw nb::type_error(("unknown render option '" + k + "'").c_str());
   }
   o.validate();
   return o;
 }
 
+// 64-bit FNV-1a: the same on every rank for the same bytes (std::hash is
+// not promised to be).
+uint64_t fnv1a(const std::string& s) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+// Collective: every rank passes the same list of (name, text); if the ranks'
+// texts differ for any name (compared as 64-bit hashes), every rank throws the same InputError naming
+// them (the CLI shares these from rank 0; the Python API lets each rank pass
+// its own, so it checks them instead).
+// A text "" where `optional` is set (a rank without cells has no field name)
+// agrees with any.
+struct Agreed {
+  std::string name, text;
+  bool optional = false;
+};
+void agreeOrFail(Transport& t, const char* call, const std::vector<Agreed>& items) {
+  std::vector<uint64_t> lo, hi;
+  for (const Agreed& a : items) {
+    const bool none = a.optional && a.text.empty();
+    lo.push_back(none ? UINT64_MAX : fnv1a(a.text));
+    hi.push_back(none ? 0 : fnv1a(a.text));
+  }
+  t.allreduce(std::span<uint64_t>(lo), ReduceOp::Min);
+  t.allreduce(std::span<uint64_t>(hi), ReduceOp::Max);
+  std::string differ;
+  for (size_t i = 0; i < items.size(); ++i)
+    if (lo[i] < hi[i]) differ += (differ.empty() ? "" : ", ") + items[i].name;
+  if (!differ.empty())
+    throw InputError(std::string(call) + ": the " + std::to_string(t.size()) + " ranks disagree on " + differ +
+                     " (every rank must pass the same ones)");
+}
+
+// Runs `local` (argument checks needing the GIL) and, over several ranks,
+// shares its outcome: if it failed on any rank every rank throws, the
+// failing rank its own error, the others "rank r: <its message>", so no rank
+// is left waiting in a collective the others never reach.
+void checkedOnEveryRank(Transport* t, const std::function<void()>& local) {
+  std::exception_ptr mine;
+  std::string message;
+  try {
+    local();
+  } catch (const std::exception& e) {
+    mine = std::current_exception();
+    message = e.what();
+  }
+  if (t && t->size() > 1) {
+    nb::gil_scoped_release nogil;
+    try {
+      allOrFail(*t, [&] {
+        if (mine) throw InputError(message);
+      });
+    } catch (...) {
+      if (!mine) throw;
+    }
+  }
+  if (mine) std::rethrow_exception(mine);
+}
+
+#if TETVR_PY_MPI
+std::unique_ptr<Transport> transportOf(int64_t comm) {
+  int init = 0;
+  MPI_Initialized(&init);
+  if (!init) throw InputError("comm: MPI is not initialised (import mpi4py.MPI first)");
+  nb::gil_scoped_release nogil;  // MPI_Comm_dup is collective
+  return makeMpiTransport(MPI_Comm_f2c(MPI_Fint(comm)));
+}
+#endif
+
+MeshPart partOf(const nb::dict& d, Keep& keep);
+
+// Calls on one renderer are serialised by its mutex: Python threads may share
+// a Renderer (renders release the GIL), and each call runs whole, in turn.
 struct PyRenderer {
   std::unique_ptr<Transport> transport;
   std::unique_ptr<Renderer> renderer;
   std::atomic<bool> cancel{false};
   std::string stats = "{}";
+  std::mutex mutex;
+  SerialTransport serial;
 
-  PyRenderer(const MeshPart& part, const nb::dict& options, int64_t comm) {
-    const RenderOptions o = optionsFrom(options);
+  Transport* shared() { return transport.get(); }
+
+  // The lock of this renderer, waited for without the GIL (a render holding
+  // the lock takes the GIL now and then to check for Ctrl-C).
+  std::unique_lock<std::mutex> lock() {
+    std::unique_lock<std::mutex> lk(mutex, std::defer_lock);
+    if (!lk.try_lock()) {
+      nb::gil_scoped_release nogil;
+      lk.lock();
+    }
+    return lk;
+  }
+
+  // Collective over `comm` (-1: one process). `error`: a failure the caller
+  // found on this rank before the call, shared with every rank.
+  PyRenderer(const PyTetMesh* mesh, const nb::dict& arrays, const nb::dict& options, int64_t comm,
+             const std::string& error) {
     if (comm >= 0) {
 #if TETVR_PY_MPI
-      int init = 0;
-      MPI_Initialized(&init);
-      if (!init) throw InputError("comm: MPI is not initialised (import mpi4py.MPI first)");
-      transport = makeMpiTransport(MPI_Comm_f2c(MPI_Fint(comm)));
+      transport = transportOf(comm);
 #else
       throw InputError("comm: this build of tetvr has no MPI support");
 #endif
     }
+    RenderOptions o;
+    MeshPart part;
+    Keep keep;
+    checkedOnEveryRank(shared(), [&] {
+      if (!error.empty()) throw InputError(error);
+      o = optionsFrom(options);
+      part = mesh ? viewAsPart(mesh->mesh) : partOf(arrays, keep);
+    });
     nb::gil_scoped_release nogil;
+    if (transport && transport->size() > 1) {
+      const std::string size = std::to_string(o.width) + "x" + std::to_string(o.height);
+      const std::string rest = std::to_string(o.regions) + " " + std::to_string(o.earlyTermination) + " " +
+                               std::to_string(int(o.interleave)) + " " + std::to_string(int(o.distribution)) + " " +
+                               std::to_string(o.bufferDepth) + " " + std::to_string(o.buffers) + " " +
+                               std::to_string(o.pollInterval) + " " + std::to_string(o.syncInterval);
+      agreeOrFail(*transport, "Renderer", {{"the image size", size}, {"the render options", rest}});
+    }
     renderer = std::make_unique<Renderer>(part, o, transport.get());
     renderer->setCancelFlag(&cancel);
   }
@@ -215,14 +381,30 @@ struct PyRenderer {
     if (error) std::rethrow_exception(error);
   }
 
-  nb::object render(const std::string& cameraJson, const std::string& tfJson) {
-    const Camera cam = parseCamera(cameraJson, "camera");
-    const TransferFunction tf = parseTransferFunction(tfJson, "tf");
+  // One frame of width x height (0 x 0: the current size). Collective; over
+  // several ranks every rank must pass the same camera, TF, size and field.
+  nb::object render(const std::string& cameraJson, const std::string& tfJson, int width, int height,
+                    const std::string& error) {
+    auto held = lock();
+    Camera cam;
+    TransferFunction tf;
+    checkedOnEveryRank(shared(), [&] {
+      if (!error.empty()) throw InputError(error);
+      cam = parseCamera(cameraJson, "camera");
+      tf = parseTransferFunction(tfJson, "tf");
+    });
     Image img;
     interruptible([&] {
+      if (width == 0 && height == 0) width = renderer->options().width, height = renderer->options().height;
+      Transport& t = transport ? *transport : serial;
+      if (t.size() > 1)
+        agreeOrFail(t, "render",
+                    {{"the image size", std::to_string(width) + "x" + std::to_string(height)},
+                     {"the camera", cam.toJson().dump()}, {"the transfer function", tf.toJson().dump()},
+                     {"the field", renderer->field(), true}});
+      allOrFail(t, [&] { renderer->setImageSize(width, height); });
       FrameStats st;
       img = renderer->render(cam, tf, &st);
-      Transport& t = transport ? *transport : serial;
       StatsRecorder rec;
       rec.addFrame(t, st, {{"camera", cam.toJson()}, {"field", renderer->field()}});
       stats = t.rank() == 0 ? rec.json({})["frames"].back().dump() : frameStatsJson(st, t.rank()).dump();
@@ -231,21 +413,31 @@ struct PyRenderer {
     return nb::cast(arrayOf<float>(std::move(img.rgba), {size_t(img.height), size_t(img.width), 4}));
   }
 
-  SerialTransport serial;
+  void setScalars(const PyTetMesh* mesh, const nb::dict& arrays, const std::string& error) {
+    auto held = lock();
+    MeshPart part;
+    Keep keep;
+    checkedOnEveryRank(shared(), [&] {
+      if (!error.empty()) throw InputError(error);
+      part = mesh ? viewAsPart(mesh->mesh) : partOf(arrays, keep);
+    });
+    nb::gil_scoped_release nogil;
+    renderer->setScalars(part);
+  }
 };
 
 // A MeshPart of numpy arrays (the caller keeps them alive for the call).
-MeshPart partOf(const nb::dict& d) {
+MeshPart partOf(const nb::dict& d, Keep& keep) {
   MeshPart p;
   auto get = [&](const char* k) -> nb::object { return d.contains(k) ? nb::object(d[k]) : nb::none(); };
-  if (!get("points").is_none()) p.points = viewOf(nb::cast<StridedArray>(get("points")), 3, "points");
-  if (!get("tets").is_none()) p.tets = viewOf(nb::cast<StridedArray>(get("tets")), 4, "tets");
-  if (!get("point_scalars").is_none()) p.pointScalars = viewOf(nb::cast<StridedArray>(get("point_scalars")), 1, "point data");
-  if (!get("cell_scalars").is_none()) p.cellScalars = viewOf(nb::cast<StridedArray>(get("cell_scalars")), 1, "cell data");
-  if (!get("global_ids").is_none()) p.globalNodeIds = viewOf(nb::cast<StridedArray>(get("global_ids")), 1, "global_ids");
-  if (!get("field").is_none()) p.field = nb::cast<std::string>(get("field"));
-  if (!get("source").is_none()) p.source = nb::cast<std::string>(get("source"));
-  const std::string order = get("order").is_none() ? "auto" : nb::cast<std::string>(get("order"));
+  if (!get("points").is_none()) p.points = viewOf(arrayArg(get("points"), "points"), 3, "points", keep);
+  if (!get("tets").is_none()) p.tets = viewOf(arrayArg(get("tets"), "tets"), 4, "tets", keep);
+  if (!get("point_scalars").is_none()) p.pointScalars = viewOf(arrayArg(get("point_scalars"), "point data"), 1, "point data", keep);
+  if (!get("cell_scalars").is_none()) p.cellScalars = viewOf(arrayArg(get("cell_scalars"), "cell data"), 1, "cell data", keep);
+  if (!get("global_ids").is_none()) p.globalNodeIds = viewOf(arrayArg(get("global_ids"), "global_ids"), 1, "global_ids", keep);
+  if (!get("field").is_none()) p.field = argOf<std::string>(get("field"), "field", "a string");
+  if (!get("source").is_none()) p.source = argOf<std::string>(get("source"), "source", "a string");
+  const std::string order = get("order").is_none() ? "auto" : argOf<std::string>(get("order"), "order", "a string");
   if (order == "auto") p.order = NodeOrder::Auto;
   else if (order == "point-index") p.order = NodeOrder::PointIndex;
   else if (order == "coordinates") p.order = NodeOrder::Coordinates;
@@ -301,6 +493,18 @@ NB_MODULE(_tetvr, m) {
       PyErr_SetString(PyExc_OSError, e.what());
     } catch (const MemoryError& e) {
       PyErr_SetString(PyExc_MemoryError, e.what());
+    } catch (const std::bad_alloc&) {
+      // No std:: text reaches Python: the standard exceptions' what() names
+      // the C++ type or function ("std::bad_alloc", "vector::_M_default_append").
+      PyErr_SetString(PyExc_MemoryError, "tetvr: out of memory (an allocation failed; try a smaller image or mesh)");
+    } catch (const std::length_error&) {
+      PyErr_SetString(PyExc_MemoryError, "tetvr: an array would be larger than this machine can address");
+    } catch (const std::bad_cast&) {
+      PyErr_SetString(PyExc_TypeError, "tetvr: an argument has the wrong type");
+    } catch (const std::invalid_argument& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
+    } catch (const std::out_of_range& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
     }
   });
   m.attr("version") = TETVR_VERSION;
@@ -319,24 +523,23 @@ NB_MODULE(_tetvr, m) {
         return g;
       })
       .def_static("from_arrays",
-                  [](const StridedArray& points, const StridedArray& types, const StridedArray& offsets,
-                     const StridedArray& connectivity, const nb::dict& pointData, const nb::dict& cellData,
-                     const std::string& source) {
+                  [](nb::handle points, nb::handle types, nb::handle offsets, nb::handle connectivity,
+                     const nb::dict& pointData, const nb::dict& cellData, const std::string& source) {
                     PyGrid g;
                     UnstructuredGrid& u = g.grid;
                     u.source = source;
-                    u.points = doublesOf(points, 3, "points");
-                    for (int64_t t : integersOf(types, "cell types")) {
+                    u.points = doublesOf(arrayArg(points, "points"), 3, "points");
+                    for (int64_t t : integersOf(arrayArg(types, "cell types"), "cell types")) {
                       if (t < 0 || t > 255) throw InputError(source + ": cell type " + std::to_string(t) + " out of range");
                       u.types.push_back(uint8_t(t));
                     }
-                    u.offsets = integersOf(offsets, "offsets");
-                    u.connectivity = integersOf(connectivity, "connectivity");
+                    u.offsets = integersOf(arrayArg(offsets, "offsets"), "offsets");
+                    u.connectivity = integersOf(arrayArg(connectivity, "connectivity"), "connectivity");
                     auto arrays = [&](const nb::dict& d, std::vector<DataArray>& out, const char* what) {
                       for (auto [k, v] : d) {
                         DataArray a;
-                        a.name = nb::cast<std::string>(k);
-                        const StridedArray arr = nb::cast<StridedArray>(v);
+                        a.name = argOf<std::string>(k, what, "a name");
+                        const StridedArray arr = arrayArg(v, std::string(what) + " '" + a.name + "'");
                         a.components = arr.ndim() == 2 ? int(arr.shape(1)) : 1;
                         a.values = doublesOf(arr, a.components, std::string(what) + " '" + a.name + "'");
                         out.push_back(std::move(a));
@@ -416,30 +619,29 @@ NB_MODULE(_tetvr, m) {
       });
 
   nb::class_<PyRenderer>(m, "Renderer")
-      .def("__init__",
-           [](PyRenderer* self, const PyTetMesh* mesh, const nb::dict& arrays, const nb::dict& options, int64_t comm) {
-             MeshPart part = mesh ? viewAsPart(mesh->mesh) : partOf(arrays);
-             new (self) PyRenderer(part, options, comm);
-           },
-           nb::arg("mesh").none(), nb::arg("arrays"), nb::arg("options"), nb::arg("comm"))
-      .def("render", &PyRenderer::render)
-      .def("set_scalars",
-           [](PyRenderer& r, const PyTetMesh* mesh, const nb::dict& arrays) {
-             MeshPart part = mesh ? viewAsPart(mesh->mesh) : partOf(arrays);
-             nb::gil_scoped_release nogil;
-             r.renderer->setScalars(part);
-           },
-           nb::arg("mesh").none(), nb::arg("arrays"))
-      .def("set_image_size", [](PyRenderer& r, int w, int h) { r.renderer->setImageSize(w, h); })
-      .def_prop_ro("bounds", [](const PyRenderer& r) { return boundsOf(r.renderer->bounds()); })
+      .def(nb::init<const PyTetMesh*, const nb::dict&, const nb::dict&, int64_t, const std::string&>(),
+           nb::arg("mesh").none(), nb::arg("arrays"), nb::arg("options"), nb::arg("comm"), nb::arg("error") = "")
+      .def("render", &PyRenderer::render, nb::arg("camera"), nb::arg("tf"), nb::arg("width") = 0,
+           nb::arg("height") = 0, nb::arg("error") = "")
+      .def("set_scalars", &PyRenderer::setScalars, nb::arg("mesh").none(), nb::arg("arrays"), nb::arg("error") = "")
+      .def_prop_ro("bounds", [](PyRenderer& r) { auto l = r.lock(); return boundsOf(r.renderer->bounds()); })
       .def_prop_ro("scalar_range",
-                   [](const PyRenderer& r) { return std::array<double, 2>{r.renderer->scalarMin(), r.renderer->scalarMax()}; })
-      .def_prop_ro("field", [](const PyRenderer& r) { return r.renderer->field(); })
-      .def_prop_ro("cell_data", [](const PyRenderer& r) { return r.renderer->cellData(); })
+                   [](PyRenderer& r) {
+                     auto l = r.lock();
+                     return std::array<double, 2>{r.renderer->scalarMin(), r.renderer->scalarMax()};
+                   })
+      .def_prop_ro("field", [](PyRenderer& r) { auto l = r.lock(); return r.renderer->field(); })
+      .def_prop_ro("cell_data", [](PyRenderer& r) { auto l = r.lock(); return r.renderer->cellData(); })
+      .def_prop_ro("image_size",
+                   [](PyRenderer& r) {
+                     auto l = r.lock();
+                     return std::array<int, 2>{r.renderer->options().width, r.renderer->options().height};
+                   })
       .def_prop_ro("rank", [](const PyRenderer& r) { return r.transport ? r.transport->rank() : 0; })
       .def_prop_ro("size", [](const PyRenderer& r) { return r.transport ? r.transport->size() : 1; })
-      .def_prop_ro("stats_json", [](const PyRenderer& r) { return r.stats; })
-      .def_prop_ro("setup", [](const PyRenderer& r) {
+      .def_prop_ro("stats_json", [](PyRenderer& r) { auto l = r.lock(); return r.stats; })
+      .def_prop_ro("setup", [](PyRenderer& r) {
+        auto l = r.lock();
         const SetupStats& s = r.renderer->setupStats();
         nb::dict d;
         d["seconds"] = s.seconds, d["input_cells"] = s.inputCells, d["cells"] = s.cells, d["nodes"] = s.nodes;
@@ -448,6 +650,18 @@ NB_MODULE(_tetvr, m) {
         d["simd"] = simdPathName(s.simd);
         return d;
       });
+  // A rank that failed before it could construct its Renderer takes part in
+  // the construction's first collective with its error, so the other ranks
+  // fail with it instead of waiting (see PyRenderer's constructor).
+  m.def("fail_renderer_setup", [](int64_t comm, const std::string& error) {
+#if TETVR_PY_MPI
+    std::unique_ptr<Transport> t = transportOf(comm);
+    checkedOnEveryRank(t.get(), [&] { throw InputError(error); });
+#else
+    (void)comm;
+    throw InputError(error);
+#endif
+  });
 
   m.def("preset_camera",
         [](const std::string& view, const std::array<double, 6>& bounds, bool parallel, double aspect) {

@@ -30,3 +30,12 @@ def cli():
         return np.load(out)
 
     return run
+
+
+def find_post():
+    """post.vtk (legacy binary VTK, so big-endian through meshio) for the scripts run under mpiexec: the
+    repository's data/ first, then the shared data; None if neither has it."""
+    for p in (os.path.join(ROOT, "data", "vtk_post_small", "post.vtk"), os.path.join(DATA, "vtk_post_small", "post.vtk")):
+        if os.path.exists(p):
+            return p
+    return None

@@ -11,11 +11,16 @@ import tetvr
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from conftest import DATA  # noqa: E402
+from conftest import find_post  # noqa: E402
 
 world = MPI.COMM_WORLD
 me, P = world.Get_rank(), world.Get_size()
-mesh = tetvr.read(os.path.join(DATA, "vtk_post_small", "post.vtk"))
+post = find_post()
+if post is None:
+    if me == 0:
+        print("mpi_check: skipped (post.vtk not found)", flush=True)
+    sys.exit(0)
+mesh = tetvr.read(post)
 tets = mesh.tetrahedra("Pressure")
 pts, cells, s = tets.points(), tets.tets().astype(np.int64), tets.scalars()
 failures = checks = 0

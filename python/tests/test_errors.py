@@ -76,3 +76,39 @@ def test_degenerate_and_empty():
         tetvr.render(tetvr.Mesh(flat, TET, point_data={"s": np.arange(4.0)}))
     with pytest.raises(ValueError):
         tetvr.render(tetvr.Mesh(np.zeros((0, 3)), np.zeros((0, 4), int), point_data={"s": np.zeros(0)}))
+
+
+def test_camera_values_are_checked_by_name():
+    """NaN, infinities and absurd magnitudes in a camera name the key; no JSON parser text reaches Python."""
+    m = tetvr.Mesh(PTS, TET, point_data={"s": np.arange(4.0)})
+    good = {"position": [3, 2, 1], "focal_point": [0, 0, 0], "view_up": [0, 0, 1]}
+    for key, value in (("position", [np.nan, 0, 1]), ("focal_point", [0, float("inf"), 0]), ("view_up", [0, 0, np.nan]),
+                       ("view_angle", float("nan")), ("parallel_scale", float("-inf"))):
+        with pytest.raises(ValueError) as e:
+            tetvr.render(m, camera=dict(good, **{key: value}), size=(8, 8))
+        text = str(e.value)
+        assert f'"{key}"' in text and "parse" not in text and "std::" not in text, text
+    with pytest.raises(ValueError, match='"position" must be'):
+        tetvr.Camera(position=(1, 2))
+    with pytest.raises(TypeError, match='"view_angle" must be a number'):
+        tetvr.Camera.from_dict(dict(good, view_angle="wide"))
+
+
+def test_camera_far_away_says_so():
+    m = tetvr.Mesh(PTS, TET, point_data={"s": np.arange(4.0)})
+    for pos in ([1e300, 0, 0], [0, -1e300, 1e300], [1e101, 1, 1]):
+        with pytest.raises(ValueError) as e:
+            tetvr.render(m, camera={"position": pos, "focal_point": [0, 0, 0], "view_up": [0, 0, 1]}, size=(8, 8))
+        text = str(e.value)
+        assert '"position"' in text and "magnitude" in text and "parallel" not in text, text
+    # Far but representable: drawn (nothing visible at that distance, but no error and no NaN).
+    img = tetvr.render(m, camera={"position": [1e30, 0, 0], "focal_point": [0, 0, 0], "view_up": [0, 0, 1]}, size=(8, 8))
+    assert np.isfinite(img).all()
+    # A tiny but non-zero view_up is a direction, not "parallel".
+    img = tetvr.render(m, camera={"position": [3, 2, 1], "focal_point": [0, 0, 0], "view_up": [0, 0, 1e-200]},
+                       size=(8, 8))
+    assert np.isfinite(img).all()
+    with pytest.raises(ValueError, match="view_up must not be zero"):
+        tetvr.render(m, camera={"position": [3, 2, 1], "focal_point": [0, 0, 0], "view_up": [0, 0, 0]}, size=(8, 8))
+    with pytest.raises(ValueError, match="parallel to the view direction"):
+        tetvr.render(m, camera={"position": [0, 0, 3], "focal_point": [0, 0, 0], "view_up": [0, 0, 1]}, size=(8, 8))

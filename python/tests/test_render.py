@@ -204,6 +204,8 @@ def test_pvtu_pieces_read_as_one_mesh(post_path, tmp_path):
 
     from conftest import CLI
 
+    if not os.path.exists(CLI):
+        pytest.skip(f"{CLI}: build the CLI first (make)")
     pvtu = str(tmp_path / "post.pvtu")
     subprocess.run([CLI, "split", post_path, "--pieces", "3", "--out", pvtu], check=True, stdout=subprocess.DEVNULL)
     whole = tetvr.render(tetvr.read(post_path), field="Pressure", size=(48, 40), early_termination=1.0)

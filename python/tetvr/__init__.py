@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import threading
 from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
@@ -39,19 +40,40 @@ def default_threads() -> int:
 
 
 def _numeric(a, what: str, kinds) -> np.ndarray:
-    """`a` as a numpy array of a dtype the core reads in place (no copy when it already is one)."""
+    """`a` as a numpy array the core reads in place, converted once where needed.
+
+    Any integer or float dtype, byte order and strides are taken: dtypes the
+    core has no reader for (float16, int8, bool, ...) become float64 or int64,
+    big-endian arrays (meshio's for legacy binary VTK files) native order,
+    and layouts an ArrayView cannot describe (a stride of 0 from
+    np.broadcast_to, misaligned or partial-item strides, components not
+    adjacent: Fortran order) a packed copy. An array the core can read is
+    used as is (no copy, read-only is fine). Anything else is a TypeError
+    naming `what` and the dtype.
+    """
     if not isinstance(a, np.ndarray):
         try:
             a = np.asarray(a)
         except Exception as e:  # ragged lists and the like
             raise TypeError(f"{what}: not an array ({e})") from None
-    if a.dtype.kind not in "fiub":
-        raise TypeError(f"{what}: expected numbers, got dtype {a.dtype}")
+    if a.dtype.kind not in "fiub" or a.dtype.fields is not None:
+        raise TypeError(f"{what}: expected numbers (integers or floats), got dtype {a.dtype}")
+    if kinds is _INDEX_TYPES and a.dtype.kind == "f":
+        raise TypeError(f"{what}: expected integer indices, got dtype {a.dtype}")
     if a.dtype.type not in kinds:
-        a = a.astype(np.float64 if kinds is _FLOAT_TYPES else np.int64)
-    if a.ndim == 2 and a.shape[0] > 0 and a.strides[1] != a.itemsize:
+        a = a.astype(np.float64 if a.dtype.kind == "f" or kinds is _FLOAT_TYPES else np.int64)
+    elif not a.dtype.isnative:
+        a = a.astype(a.dtype.newbyteorder("="))
+    packed_items = a.ndim == 2 and a.shape[0] > 0 and a.strides[1] != a.itemsize
+    if (packed_items or not a.flags.aligned or any(s % a.itemsize for s in a.strides)
+            or any(s == 0 and n > 1 for s, n in zip(a.strides, a.shape))):
         a = np.ascontiguousarray(a)
     return a
+
+
+def _column(a: np.ndarray) -> np.ndarray:
+    """(n, 1) values (one component, as meshio and VTK files often hold them) as (n,)."""
+    return a[:, 0] if a.ndim == 2 and a.shape[1] == 1 else a
 
 
 def _shape(a: np.ndarray, cols: Optional[int], what: str, rows: Optional[int] = None):
@@ -102,7 +124,7 @@ class Mesh:
 
     @staticmethod
     def _values(v, what, rows):
-        a = _numeric(v, what, _FLOAT_TYPES + _INDEX_TYPES)
+        a = _column(_numeric(v, what, _FLOAT_TYPES + _INDEX_TYPES))
         if a.ndim == 1:
             _shape(a, None, what, rows)
         elif a.ndim == 2:
@@ -135,7 +157,9 @@ class Mesh:
         def arrays(d, what):
             out = {}
             for k, v in (d or {}).items():
-                a = _numeric(v, f"{what} '{k}'", _FLOAT_TYPES + _INDEX_TYPES)
+                a = _column(_numeric(v, f"{what} '{k}'", _FLOAT_TYPES + _INDEX_TYPES))
+                if a.ndim not in (1, 2):
+                    raise ValueError(f"{what} '{k}': expected shape (n,) or (n, k), got {a.shape}")
                 out[str(k)] = a
             return out
 
@@ -160,7 +184,7 @@ class Mesh:
             offsets.append(end + np.arange(1, len(data) + 1, dtype=np.int64) * data.shape[1])
             end += data.size
         cell_data = {name: np.concatenate([np.asarray(b) for b in blocks]) for name, blocks in m.cell_data.items()}
-        pts = np.asarray(m.points, dtype=np.float64)
+        pts = np.asarray(m.points)  # as meshio holds them (big-endian from legacy binary VTK): from_arrays converts
         if pts.ndim == 2 and pts.shape[1] == 2:  # 2-D points: z = 0
             pts = np.pad(pts, ((0, 0), (0, 1)))
         return cls.from_arrays(pts, np.concatenate(types) if types else np.zeros(0, np.uint8), np.concatenate(offsets),
@@ -259,17 +283,39 @@ def read(path, field: Optional[str] = None) -> Mesh:
     return mesh
 
 
+def _number(v, key: str) -> float:
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise TypeError(f"camera: \"{key}\" must be a number, got {v!r}") from None
+    if not np.isfinite(x):
+        raise ValueError(f"camera: \"{key}\" is {x} (it must be finite)")
+    return x
+
+
+def _vector(v, key: str) -> tuple:
+    try:
+        t = tuple(float(c) for c in v)
+    except (TypeError, ValueError):
+        raise TypeError(f"camera: \"{key}\" must be [x, y, z], got {v!r}") from None
+    if len(t) != 3:
+        raise ValueError(f"camera: \"{key}\" must be [x, y, z], got {len(t)} numbers")
+    if not all(np.isfinite(t)):
+        raise ValueError(f"camera: \"{key}\" is {list(t)} (every coordinate must be finite)")
+    return t
+
+
 class Camera:
     """A camera with VTK's conventions (the JSON `tetvr render --camera` reads)."""
 
     def __init__(self, position=(0, 0, 1), focal_point=(0, 0, 0), view_up=(0, 1, 0), view_angle=30.0,
                  parallel_projection=False, parallel_scale=1.0):
-        self.position = tuple(float(v) for v in position)
-        self.focal_point = tuple(float(v) for v in focal_point)
-        self.view_up = tuple(float(v) for v in view_up)
-        self.view_angle = float(view_angle)
+        self.position = _vector(position, "position")
+        self.focal_point = _vector(focal_point, "focal_point")
+        self.view_up = _vector(view_up, "view_up")
+        self.view_angle = _number(view_angle, "view_angle")
         self.parallel_projection = bool(parallel_projection)
-        self.parallel_scale = float(parallel_scale)
+        self.parallel_scale = _number(parallel_scale, "parallel_scale")
 
     def to_dict(self) -> dict:
         return {"position": list(self.position), "focal_point": list(self.focal_point), "view_up": list(self.view_up),
@@ -277,11 +323,26 @@ class Camera:
                 "parallel_scale": self.parallel_scale}
 
     def to_json(self) -> str:
-        return json.dumps(self.to_dict())
+        return json.dumps(self.to_dict(), allow_nan=False)
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "Camera":
-        c = json.loads(_tetvr.check_camera(json.dumps(dict(d))))  # validated as the CLI does
+        if not isinstance(d, Mapping):
+            raise TypeError(f"camera: expected a dict, got {type(d).__name__}")
+        plain = {}
+        for k, v in d.items():
+            if k in ("position", "focal_point", "view_up"):
+                v = list(_vector(v, k))
+            elif k in ("view_angle", "parallel_scale"):
+                v = _number(v, k)
+            elif hasattr(v, "tolist"):
+                v = v.tolist()
+            plain[str(k)] = v
+        try:
+            text = json.dumps(plain, allow_nan=False)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"camera: not a JSON object of numbers ({e})") from None
+        c = json.loads(_tetvr.check_camera(text))  # validated as the CLI does
         return cls(**c)
 
     @classmethod
@@ -384,22 +445,25 @@ class Renderer:
     `comm`: an mpi4py communicator; then every rank passes its own part of
     the mesh (or rank 0 all of it with ``distribution="round-robin"``, the
     others ``None``) and ``render`` returns the full image on rank 0, None
-    elsewhere. Options as the CLI's flags: size=(W, H), regions,
+    elsewhere. Construction, ``render`` and ``set_scalars`` are collective:
+    every rank calls them in the same order with the same size, options,
+    camera, TF and field; ranks that disagree, or a rank whose arguments are
+    wrong, make the call fail on every rank with one message (never a hang
+    or a mixed image). Options as the CLI's flags: size=(W, H), regions,
     early_termination, interleave ("scanline", "pixel"), distribution
     ("as-given", "round-robin"), buffer_depth, buffers, poll_interval,
     sync_interval, band_rows; field, merge_points, cell_to_point pick the
     scalar.
+
+    Threads: one Renderer may be shared by several Python threads. Its calls
+    are serialised by a lock of its own (each render, set_scalars and
+    property read runs whole, one after the other; renders release the GIL,
+    so other work goes on meanwhile). Pass ``size=`` to ``render`` when
+    threads share a renderer: without it a frame has the size last asked for.
     """
 
     def __init__(self, mesh: Optional[Mesh], comm=None, threads: Optional[int] = None, field: Optional[str] = None,
                  size=(512, 512), merge_points: bool = False, cell_to_point: bool = False, **options):
-        for k in options:
-            if k not in _OPTION_NAMES:
-                raise TypeError(f"Renderer: unknown option '{k}' (expected one of {', '.join(_OPTION_NAMES)})")
-        w, h = _size(size)
-        opts = dict(options, width=w, height=h)
-        if threads is not None:
-            opts["threads"] = int(threads)
         handle = -1
         if comm is not None:
             if not hasattr(comm, "py2f"):
@@ -407,22 +471,37 @@ class Renderer:
             if not _tetvr.mpi:
                 raise ValueError("comm: this build of tetvr has no MPI support")
             handle = comm.py2f()
-        if mesh is None:
-            tet, arrays = None, {"points": np.zeros((0, 3)), "tets": np.zeros((0, 4), np.int64),
-                                 "point_scalars": np.zeros(0), "order": "point-index"}
-            if comm is None:
-                raise ValueError("Renderer: no mesh")
-        else:
-            if not isinstance(mesh, Mesh):
-                raise TypeError(f"Renderer: expected a tetvr.Mesh, got {type(mesh).__name__}")
-            tet, arrays = mesh._source(field, merge_points, cell_to_point)
-            if comm is not None and comm.Get_size() > 1 and tet is None:
-                arrays["order"] = "auto"  # parts of one mesh: ids if given, else exact coordinates
+        self._distributed = comm is not None and comm.Get_size() > 1
+        try:
+            for k in options:
+                if k not in _OPTION_NAMES:
+                    raise TypeError(f"Renderer: unknown option '{k}' (expected one of {', '.join(_OPTION_NAMES)})")
+            w, h = _size(size)
+            opts = dict(options, width=w, height=h)
+            if threads is not None:
+                opts["threads"] = int(threads)
+            if mesh is None:
+                tet, arrays = None, {"points": np.zeros((0, 3)), "tets": np.zeros((0, 4), np.int64),
+                                     "point_scalars": np.zeros(0), "order": "point-index"}
+                if comm is None:
+                    raise ValueError("Renderer: no mesh")
+            else:
+                if not isinstance(mesh, Mesh):
+                    raise TypeError(f"Renderer: expected a tetvr.Mesh, got {type(mesh).__name__}")
+                tet, arrays = mesh._source(field, merge_points, cell_to_point)
+                if self._distributed and tet is None:
+                    arrays["order"] = "auto"  # parts of one mesh: ids if given, else exact coordinates
+        except Exception as e:
+            if handle >= 0:  # the other ranks are constructing: fail with them, not leave them waiting
+                _share_failure(lambda msg: _tetvr.fail_renderer_setup(handle, msg), e)
+            raise
         self._mesh = mesh
         self._comm = comm
         self._core = _tetvr.Renderer(tet, arrays, opts, handle)
-        self._size = (w, h)
-        self._tf_cache = None
+        # A frame reads the renderer's state (range, bounds) for its camera and TF and then draws: one
+        # lock around both keeps another thread's set_scalars from falling in between (the core's own
+        # lock serialises each core call).
+        self._lock = threading.RLock()
 
     @property
     def bounds(self):
@@ -437,6 +516,11 @@ class Renderer:
         return self._core.field
 
     @property
+    def size(self) -> tuple:
+        """(width, height) of the next frame rendered without ``size=``."""
+        return tuple(self._core.image_size)
+
+    @property
     def setup(self) -> dict:
         """What building the renderer did on this rank (cells, nodes, threads, ...)."""
         return dict(self._core.setup)
@@ -446,31 +530,36 @@ class Renderer:
         """The last frame's stats as in the stats file (rank 0: the frame with every rank; elsewhere this rank's)."""
         return json.loads(self._core.stats_json)
 
-    def camera(self, view: str = "iso", parallel: bool = False) -> Camera:
-        """A view preset fitted to the mesh, for this renderer's image size (as the CLI's --view)."""
-        w, h = self._size
+    def camera(self, view: str = "iso", parallel: bool = False, size=None) -> Camera:
+        """A view preset fitted to the mesh, for this renderer's image size or `size` (as the CLI's --view)."""
+        w, h = self.size if size is None else _size(size)
         return Camera.preset(view, self, parallel, w / h)
 
     def render(self, camera=None, tf=None, size=None, view: str = "iso", parallel: bool = False,
                tf_rescale: bool = False) -> Optional[Image]:
         """One frame. camera: a Camera, a dict (VTK conventions) or None (the `view` preset)."""
-        if size is not None:
-            w, h = _size(size)
-            if (w, h) != self._size:
-                self._core.set_image_size(w, h)
-                self._size = (w, h)
-        if camera is None:
-            cam = self.camera(view, parallel)
-        elif isinstance(camera, Camera):
-            cam = camera
-        elif isinstance(camera, Mapping):
-            cam = Camera.from_dict(camera)
-        else:
-            raise TypeError(f"camera: expected a tetvr.Camera, a dict or None, got {type(camera).__name__}")
-        b = self.bounds
-        diag = float(np.sqrt((b[1] - b[0]) ** 2 + (b[3] - b[2]) ** 2 + (b[5] - b[4]) ** 2))
-        tfd = transfer_function(tf, self.scalar_range, diag, tf_rescale)
-        out = self._core.render(cam.to_json(), json.dumps(tfd))
+        with self._lock:
+            return self._render(camera, tf, size, view, parallel, tf_rescale)
+
+    def _render(self, camera, tf, size, view, parallel, tf_rescale):
+        try:
+            w, h = (0, 0) if size is None else _size(size)
+            if camera is None:
+                cam = self.camera(view, parallel, None if size is None else (w, h))
+            elif isinstance(camera, Camera):
+                cam = camera
+            elif isinstance(camera, Mapping):
+                cam = Camera.from_dict(camera)
+            else:
+                raise TypeError(f"camera: expected a tetvr.Camera, a dict or None, got {type(camera).__name__}")
+            b = self.bounds
+            diag = float(np.sqrt((b[1] - b[0]) ** 2 + (b[3] - b[2]) ** 2 + (b[5] - b[4]) ** 2))
+            tfd = transfer_function(tf, self.scalar_range, diag, tf_rescale)
+        except Exception as e:
+            if self._distributed:
+                _share_failure(lambda msg: self._core.render("", "", 0, 0, msg), e)
+            raise
+        out = self._core.render(cam.to_json(), json.dumps(tfd), w, h)
         if out is None:
             return None
         img = out.view(Image)
@@ -480,17 +569,34 @@ class Renderer:
     def set_scalars(self, values=None, field: Optional[str] = None, mesh: Optional[Mesh] = None):
         """New values for the same cells (a time step): a point (or cell) array of this rank's part,
         or another field (`field`) of the mesh given at construction, or the same field of `mesh`."""
-        src = mesh if mesh is not None else self._mesh
-        if values is not None:
-            a = _numeric(values, "values", _FLOAT_TYPES + _INDEX_TYPES)
-            _shape(a, None, "values")
-            key = "cell_scalars" if self._core.cell_data else "point_scalars"
-            self._core.set_scalars(None, {key: a, "field": field or self.field})
-            return
-        if src is None:
-            raise ValueError("set_scalars: no values and no mesh")
-        tet, arrays = src._source(field or self.field)
+        with self._lock:
+            self._set_scalars(values, field, mesh)
+
+    def _set_scalars(self, values, field, mesh):
+        try:
+            src = mesh if mesh is not None else self._mesh
+            if values is not None:
+                a = _column(_numeric(values, "values", _FLOAT_TYPES + _INDEX_TYPES))
+                _shape(a, None, "values")
+                key = "cell_scalars" if self._core.cell_data else "point_scalars"
+                tet, arrays = None, {key: a, "field": field or self.field}
+            elif src is None:
+                raise ValueError("set_scalars: no values and no mesh")
+            else:
+                tet, arrays = src._source(field or self.field)
+        except Exception as e:
+            if self._distributed:
+                _share_failure(lambda msg: self._core.set_scalars(None, {}, msg), e)
+            raise
         self._core.set_scalars(tet, arrays)
+
+
+def _share_failure(call, error: Exception) -> None:
+    """Takes part in a collective call with this rank's `error`, so every rank fails (the caller re-raises)."""
+    try:
+        call(f"{type(error).__name__}: {error}")
+    except Exception:
+        pass
 
 
 def _size(size):
