@@ -66,7 +66,7 @@ def test_files(tmp_path):
     badtf.write_text('{"colors": "red"}')
     with pytest.raises(ValueError, match="tf.json"):
         tetvr.render(tetvr.Mesh(PTS, TET, point_data={"s": np.arange(4.0)}), tf=str(badtf))
-    with pytest.raises(ValueError, match="not a matplotlib colormap"):
+    with pytest.raises(ValueError, match="no-such-map.*(not a matplotlib colormap|need matplotlib)"):
         tetvr.render(tetvr.Mesh(PTS, TET, point_data={"s": np.arange(4.0)}), tf="no-such-map")
 
 
