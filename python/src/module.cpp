@@ -5,10 +5,15 @@
 // bit for bit.
 //
 // Arrays come in as numpy arrays and are read in place (ArrayView) where
-// their dtype and layout allow; the Python layer converts the rest. Renders
+// their dtype and layout allow; the Python layer converts the rest once, and
+// what still cannot be viewed (a stride of 0) is copied here. Anything that
+// is not an array of numbers is a TypeError naming the argument; no C++
+// exception text (std::bad_cast, std::bad_alloc) reaches Python. Renders
 // release the GIL and run on a worker thread while the calling thread checks
 // for signals every 50 ms: Ctrl-C sets the renderer's cancel flag and raises
-// KeyboardInterrupt.
+// KeyboardInterrupt. Calls on one renderer are serialised by its lock; over
+// several ranks each collective call first checks that the ranks agree on
+// its arguments and shares any rank's failure, so all fail together.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/array.h>
