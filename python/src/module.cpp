@@ -464,6 +464,17 @@ nb::ndarray<nb::numpy, double> arrayNamed(const std::vector<DataArray>& arrays, 
   throw InputError(std::string("no ") + kind + " array '" + name + "'");
 }
 
+// nlohmann's parse errors carry a tag ("[json.exception.parse_error.101] "):
+// the message keeps the line, column and reason without it.
+std::string withoutJsonTags(std::string m) {
+  for (size_t i; (i = m.find("[json.exception.")) != std::string::npos;) {
+    const size_t end = m.find("] ", i);
+    if (end == std::string::npos) break;
+    m.erase(i, end + 2 - i);
+  }
+  return m;
+}
+
 bool isFileError(const std::string& m) {
   for (const char* k : {"cannot open", "cannot read", "cannot write", "No such file", "is a directory"})
     if (m.find(k) != std::string::npos) return true;
@@ -491,7 +502,7 @@ NB_MODULE(_tetvr, m) {
     try {
       std::rethrow_exception(p);
     } catch (const InputError& e) {
-      PyErr_SetString(isFileError(e.what()) ? PyExc_OSError : PyExc_ValueError, e.what());
+      PyErr_SetString(isFileError(e.what()) ? PyExc_OSError : PyExc_ValueError, withoutJsonTags(e.what()).c_str());
     } catch (const Cancelled& e) {
       PyErr_SetString(PyExc_KeyboardInterrupt, e.what());
     } catch (const IoError& e) {

@@ -112,3 +112,13 @@ def test_camera_far_away_says_so():
         tetvr.render(m, camera={"position": [3, 2, 1], "focal_point": [0, 0, 0], "view_up": [0, 0, 0]}, size=(8, 8))
     with pytest.raises(ValueError, match="parallel to the view direction"):
         tetvr.render(m, camera={"position": [0, 0, 3], "focal_point": [0, 0, 0], "view_up": [0, 0, 1]}, size=(8, 8))
+
+
+def test_tf_and_json_errors_are_plain():
+    """NaN in a TF dict names its place; a malformed JSON file says where, without the JSON library's tags."""
+    m = tetvr.Mesh(PTS, TET, point_data={"s": np.arange(4.0)})
+    with pytest.raises(ValueError, match=r"tf\['opacity'\]\[1\]\[1\] is nan"):
+        tetvr.render(m, tf={"colors": [[0, 0, 0, 1], [3, 1, 0, 0]], "opacity": [[0, 0], [3, float("nan")]]}, size=(8, 8))
+    with pytest.raises(ValueError) as e:
+        tetvr._tetvr.check_camera('{"position": [NaN, 0, 0], "focal_point": [0, 0, 0]}')
+    assert "json.exception" not in str(e.value) and "line 1, column" in str(e.value), str(e.value)

@@ -373,7 +373,11 @@ def transfer_function(tf, scalar_range, diagonal: float, rescale: bool = False) 
     if tf is None:
         text, source = "", "tf"
     elif isinstance(tf, Mapping) or isinstance(tf, list):
-        text, source = json.dumps(tf), "tf"
+        _finite_json(tf, "tf")
+        try:
+            text, source = json.dumps(tf, allow_nan=False), "tf"
+        except (TypeError, ValueError) as e:
+            raise TypeError(f"tf: not JSON numbers, strings and lists ({e})") from None
     elif isinstance(tf, (str, os.PathLike)):
         s = os.fspath(tf)
         if os.path.exists(s) or s.endswith(".json"):
@@ -385,6 +389,18 @@ def transfer_function(tf, scalar_range, diagonal: float, rescale: bool = False) 
     else:
         raise TypeError(f"tf: expected None, a dict, a path or a colormap name, got {type(tf).__name__}")
     return json.loads(_tetvr.resolve_tf(text, source, lo, hi, float(diagonal), bool(rescale)))
+
+
+def _finite_json(v, where: str) -> None:
+    """A ValueError naming the place of the first NaN or infinity in a JSON-like value (JSON has neither)."""
+    if isinstance(v, float) and not np.isfinite(v):
+        raise ValueError(f"{where} is {v} (it must be finite)")
+    if isinstance(v, Mapping):
+        for k, x in v.items():
+            _finite_json(x, f"{where}[{k!r}]")
+    elif isinstance(v, (list, tuple)):
+        for i, x in enumerate(v):
+            _finite_json(x, f"{where}[{i}]")
 
 
 # ParaView presets that matplotlib has no name for (their RGB points, from ParaView's presets).

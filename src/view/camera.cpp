@@ -37,11 +37,11 @@ void Camera::validate(const std::string& source) const {
   const std::pair<const char*, Vec3> vectors[] = {{"position", position}, {"focal_point", focalPoint}, {"view_up", viewUp}};
   for (const auto& [name, v] : vectors)
     for (int i = 0; i < 3; ++i) {
-      if (!std::isfinite(v[i])) fail(std::string("camera \"") + name + "\" has a non-finite coordinate");
+      if (!std::isfinite(v[i])) fail(std::string("\"") + name + "\" has a non-finite coordinate");
       if (std::abs(v[i]) > kMaxCameraCoordinate) {
         char value[32];
-        std::snprintf(value, sizeof value, "%.3g", v[i]);
-        fail(std::string("camera \"") + name + "\" has a coordinate of magnitude " + value +
+        std::snprintf(value, sizeof value, "%.3g", std::abs(v[i]));
+        fail(std::string("\"") + name + "\" has a coordinate of magnitude " + value +
              ": camera coordinates must lie within +-1e100");
       }
     }
