@@ -79,13 +79,48 @@ struct TetrahedralizeReport {
 };
 
 // Reads .vtk (legacy ASCII/binary), .vtu (XML: ascii, base64, appended raw,
-// zlib) or .off by extension. Throws InputError naming the file on bad input.
+// zlib), .off or a PLOT3D grid (readPlot3d, without a solution) by extension. Throws InputError naming the file on bad input.
 UnstructuredGrid readMesh(const std::string& path);
 UnstructuredGrid readVtkLegacy(const std::string& path);
 UnstructuredGrid readVtu(const std::string& path);
 UnstructuredGrid readOff(const std::string& path);
 // Pieces [first, first + count) of a .vtu (count < 0: all); `pieces` gets the file's piece count.
 UnstructuredGrid readVtuPieces(const std::string& path, int first, int count, int* pieces = nullptr);
+
+// PLOT3D (NASA's structured-grid format), read as VTK's
+// vtkMultiBlockPLOT3DReader reads it: whole-file binary, auto-detected (byte
+// order, Fortran record markers, single or multi-grid, 2D or 3D, single or
+// double precision, IBLANK). Each grid becomes VTK_HEXAHEDRON cells in VTK's
+// node order (quads for a 2D grid); all grids go into one UnstructuredGrid.
+// Point data: "Density", "Momentum", "StagnationEnergy" from the Q file and
+// VTK's derived "Pressure", "Temperature", "Velocity", "VelocityMagnitude";
+// "IBlank" where the grid has it. Cell data "GridId" (0-based) for a
+// multi-grid file. As VTK hides a cell with a blanked node (IBlank 0),
+// such cells are dropped unless keepBlankedCells.
+struct Plot3dOptions {
+  double gamma = 1.4;             // ratio of specific heats (VTK's Gamma)
+  double gasConstant = 1.0;       // VTK's R (Temperature = Pressure / (Density R))
+  bool keepBlankedCells = false;  // keep the cells VTK would hide
+};
+struct Plot3dGridInfo {
+  int64_t dims[3] = {1, 1, 1};
+  size_t cells = 0, blankedCells = 0;             // cells of the grid; of them, with a blanked node
+  double fsmach = 0, alpha = 0, re = 0, time = 0;  // the Q file's header for this grid
+};
+struct Plot3dInfo {
+  bool bigEndian = true, recordMarkers = false, multiGrid = false, doublePrecision = false, iblank = false;
+  int dimensions = 3;
+  bool hasQ = false, qBigEndian = true, qRecordMarkers = false;
+  uint64_t qTrailingBytes = 0;  // after the last grid's solution (ignored, as VTK does)
+  std::vector<Plot3dGridInfo> grids;
+};
+// `q` may be empty (the grid alone). Throws InputError naming the file and
+// the byte offset on malformed input (checked against the file's size
+// before anything is allocated).
+UnstructuredGrid readPlot3d(const std::string& xyz, const std::string& q, const Plot3dOptions& options = {},
+                            Plot3dInfo* info = nullptr);
+// Whether a path names a PLOT3D grid by its extension (.xyz, .x, .g, .bin, .p3d).
+bool isPlot3dPath(const std::string& path);
 
 // A parallel VTU (.pvtu): its piece files (paths relative to the .pvtu made
 // absolute) and the point and cell arrays it declares.

@@ -50,10 +50,28 @@ const std::vector<std::vector<int>> kHexFaces = {{0, 1, 2, 3}, {4, 5, 6, 7}, {0,
                                                  {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
 const std::vector<std::vector<int>> kWedgeFaces = {{0, 1, 2}, {3, 4, 5}, {0, 1, 4, 3}, {1, 2, 5, 4}, {2, 0, 3, 5}};
 
-const DataArray* findArray(const std::vector<DataArray>& a, const std::string& name) {
+// A name as spelled loosely: lower case, without '_', '-' and spaces.
+std::string looseName(const std::string& s) {
+  std::string o;
+  for (char c : s)
+    if (c != '_' && c != '-' && c != ' ') o += char(std::tolower(static_cast<unsigned char>(c)));
+  return o;
+}
+
+// The array of that exact name; or (`loose`) the one array whose name
+// matches loosely (so "density" and "velocity_magnitude", the names of the
+// old PLOT3D conversion, find VTK's "Density" and "VelocityMagnitude").
+const DataArray* findArray(const std::vector<DataArray>& a, const std::string& name, bool loose = false) {
   for (auto& x : a)
     if (x.name == name) return &x;
-  return nullptr;
+  if (!loose) return nullptr;
+  const DataArray* found = nullptr;
+  for (auto& x : a)
+    if (looseName(x.name) == looseName(name)) {
+      if (found) return nullptr;  // ambiguous
+      found = &x;
+    }
+  return found;
 }
 
 }  // namespace
@@ -73,6 +91,8 @@ TetMesh tetrahedralize(const UnstructuredGrid& g, const TetrahedralizeOptions& o
   if (!opt.field.empty()) {
     arr = findArray(g.pointData, opt.field);
     if (!arr && (arr = findArray(g.cellData, opt.field))) fromCells = true;
+    if (!arr) arr = findArray(g.pointData, opt.field, true);
+    if (!arr && (arr = findArray(g.cellData, opt.field, true))) fromCells = true;
     if (!arr) {
       std::string names;
       for (auto* set : {&g.pointData, &g.cellData})

@@ -87,7 +87,9 @@ UnstructuredGrid readMesh(const std::string& path) {
   if (ext == ".vtu") return readVtu(path);
   if (ext == ".pvtu") return readPvtu(path);
   if (ext == ".off") return readOff(path);
-  throw InputError(path + ": unknown mesh format '" + ext + "' (expected .vtk, .vtu, .pvtu or .off)");
+  if (isPlot3dPath(path)) return readPlot3d(path, "");
+  throw InputError(path + ": unknown mesh format '" + ext +
+                   "' (expected .vtk, .vtu, .pvtu, .off or a PLOT3D grid: .xyz, .x, .g, .bin, .p3d)");
 }
 
 TetMesh loadTetMesh(const std::string& path, const TetrahedralizeOptions& options, TetrahedralizeReport* report) {
