@@ -10,14 +10,51 @@
 
 namespace tetvr::cli {
 
+namespace {
+
+// What a PLOT3D grid and solution hold, as VTK's reader would detect it.
+void printPlot3d(const Plot3dInfo& p, const std::string& q) {
+  auto layout = [](bool big, bool markers) {
+    return std::string(big ? "big" : "little") + "-endian, " + (markers ? "Fortran records" : "no record markers");
+  };
+  std::cout << "PLOT3D: " << p.grids.size() << " grid" << (p.grids.size() > 1 ? "s" : "") << " ("
+            << (p.multiGrid ? "multi-grid" : "single-grid") << " file), " << p.dimensions << "D, "
+            << (p.doublePrecision ? "double" : "single") << " precision, " << (p.iblank ? "IBLANK" : "no IBLANK") << ", "
+            << layout(p.bigEndian, p.recordMarkers) << "\n";
+  if (p.hasQ)
+    std::cout << "  solution " << q << ": " << layout(p.qBigEndian, p.qRecordMarkers)
+              << (p.qTrailingBytes ? ", " + std::to_string(p.qTrailingBytes) + " trailing bytes ignored" : "") << "\n";
+  for (size_t i = 0; i < p.grids.size(); ++i) {
+    const Plot3dGridInfo& g = p.grids[i];
+    std::cout << "  grid " << i + 1 << ": " << g.dims[0] << " x " << g.dims[1] << " x " << g.dims[2] << " points, "
+              << g.cells << " cells";
+    if (p.iblank) std::cout << " (" << g.blankedCells << " with a blanked point, dropped)";
+    if (p.hasQ) std::cout << "; fsmach " << g.fsmach << ", alpha " << g.alpha << ", re " << g.re << ", time " << g.time;
+    std::cout << "\n";
+  }
+  if (p.hasQ)
+    std::cout << "  derived fields (VTK's, gamma 1.4, R 1): Pressure, Temperature, Velocity, VelocityMagnitude\n";
+}
+
+}  // namespace
+
 void addInfo(CLI::App& app) {
   auto* cmd = app.add_subcommand("info", "Describe a mesh");
   auto mesh = std::make_shared<std::string>();
   auto field = std::make_shared<std::string>();
-  cmd->add_option("mesh", *mesh, "Mesh file (.vtk, .vtu, .off)")->required();
+  auto q = std::make_shared<std::string>();
+  cmd->add_option("mesh", *mesh, "Mesh file (.vtk, .vtu, .off, or a PLOT3D grid: .xyz, .x, .g, .bin, .p3d)")->required();
   cmd->add_option("--field", *field, "Field to use for the tetrahedral summary");
-  cmd->callback([mesh, field] {
-    UnstructuredGrid g = readMesh(*mesh);
+  cmd->add_option("--q", *q, "PLOT3D solution file for a PLOT3D grid given as the mesh");
+  cmd->callback([mesh, field, q] {
+    UnstructuredGrid g;
+    if (!q->empty() || isPlot3dPath(*mesh)) {
+      Plot3dInfo p3;
+      g = readPlot3d(*mesh, *q, {}, &p3);
+      printPlot3d(p3, *q);
+    } else {
+      g = readMesh(*mesh);
+    }
     std::cout << *mesh << "\n  points: " << g.pointCount() << "\n  cells: " << g.cellCount() << "\n  cell types:\n";
     std::map<int, size_t> types;
     for (auto t : g.types) ++types[t];

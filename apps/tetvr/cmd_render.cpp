@@ -109,7 +109,7 @@ void addRender(CLI::App& app) {
   auto* cmd = app.add_subcommand("render", "Render a mesh to images (run under mpiexec for P ranks)");
   struct Opts {
     std::vector<std::string> meshes;
-    std::string field, tf, camera, view = "iso", size = "512x512", out = "tetvr.png", raw, stats;
+    std::string field, q, tf, camera, view = "iso", size = "512x512", out = "tetvr.png", raw, stats;
     std::string interleave = "scanline", distribution = "auto", simd = "auto";
     double zoom = 1.0, early = 0.999999;
     bool parallel = false, mergePoints = false, tfRescale = false, table = true, cellToPoint = false, legend = false;
@@ -117,8 +117,10 @@ void addRender(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("mesh", o->meshes,
-                  "Mesh file(s) (.vtk, .vtu, .pvtu, .off): several files, or a .pvd collection, are a time series")
+                  "Mesh file(s) (.vtk, .vtu, .pvtu, .off, a PLOT3D grid): several files, or a .pvd collection, are a time series")
       ->required();
+  cmd->add_option("--q", o->q,
+                  "PLOT3D solution file(s) for a PLOT3D grid given as the mesh, comma-separated: a time series");
   cmd->add_option("--field", o->field,
                   "Point or cell array(s) to render, comma-separated (default: the first point array)");
   cmd->add_flag("--cell-to-point", o->cellToPoint,
@@ -165,7 +167,7 @@ void addRender(CLI::App& app) {
     // rank's (shared: every rank exits cleanly, rank 0 says why); library
     // errors name the setting, the CLI names the flag.
     RenderOptions ropt;
-    std::vector<std::string> views, fields, steps;
+    std::vector<std::string> views, fields, steps, qs;
     std::exception_ptr settingsError;
     try {
       parseSize(o->size, ropt.width, ropt.height);
@@ -192,10 +194,18 @@ void addRender(CLI::App& app) {
       fields = splitList(o->field);
       if (fields.empty()) fields.push_back("");
       steps = seriesFiles(o->meshes);
+      qs = splitList(o->q);
+      if (!qs.empty()) {
+        if (steps.size() != 1 && steps.size() != qs.size())
+          throw InputError("--q: " + std::to_string(qs.size()) + " solution file(s) for " + std::to_string(steps.size()) +
+                           " grid files (give one grid, or one per solution)");
+        if (steps.size() == 1) steps.assign(qs.size(), steps[0]);
+      }
       checkOutputs({{"--out", o->out}, {"--raw", o->raw}, {"--stats", o->stats}},
                    [&] {
                      std::vector<std::string> in = steps;
                      for (const std::string& m : o->meshes) in.push_back(m);
+                     for (const std::string& m : qs) in.push_back(m);
                      if (!o->tf.empty()) in.push_back(o->tf);
                      if (!o->camera.empty()) in.push_back(o->camera);
                      return in;
@@ -211,6 +221,7 @@ void addRender(CLI::App& app) {
     ReadOptions rd;
     rd.tetrahedralize = TetrahedralizeOptions{fields[0], o->mergePoints, o->cellToPoint};
     rd.keepGrids = fields.size() > 1;
+    if (!qs.empty()) rd.q = qs[0];
     MeshShare share = readMeshShare(steps[0], rd, world);
     if (root) {
       if (share.report.fieldFromCells)
@@ -269,6 +280,7 @@ void addRender(CLI::App& app) {
       double tRead = 0, tSet = 0;
       if (s > 0) {  // a time step: new values for the same cells
         double t0 = world.wtime();
+        if (!qs.empty()) rd.q = qs[s];
         share = readMeshShare(steps[s], rd, world);
         tRead = world.wtime() - t0;
         t0 = world.wtime();

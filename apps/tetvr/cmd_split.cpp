@@ -10,11 +10,12 @@ namespace tetvr::cli {
 void addSplit(CLI::App& app) {
   auto* cmd = app.add_subcommand("split", "Write a mesh as N pieces and a .pvtu that lists them");
   struct Opts {
-    std::string mesh, out, mode = "slabs";
+    std::string mesh, q, out, mode = "slabs";
     int pieces = 4;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("mesh", o->mesh, "Mesh file (.vtk, .vtu, .off)")->required();
+  cmd->add_option("--q", o->q, "PLOT3D solution file for a PLOT3D grid given as the mesh");
   cmd->add_option("--pieces", o->pieces, "Number of pieces")->capture_default_str();
   cmd->add_option("--out", o->out, "Output .pvtu (pieces beside it as NAME_<i>.vtu)")->required();
   cmd->add_option("--mode", o->mode, "slabs (along the longest axis) or round-robin")->capture_default_str();
@@ -22,7 +23,7 @@ void addSplit(CLI::App& app) {
     if (o->pieces < 1) throw InputError("--pieces must be at least 1");
     if (o->mode != "slabs" && o->mode != "round-robin") throw InputError("--mode '" + o->mode + "': expected slabs or round-robin");
     if (o->out.size() < 5 || o->out.substr(o->out.size() - 5) != ".pvtu") throw InputError("--out must name a .pvtu file");
-    UnstructuredGrid g = readMesh(o->mesh);
+    UnstructuredGrid g = o->q.empty() ? readMesh(o->mesh) : readPlot3d(o->mesh, o->q);
     writePvtu(o->out, g, o->pieces, o->mode == "slabs" ? SplitMode::Slabs : SplitMode::RoundRobin);
     std::cerr << "tetvr: wrote " << o->out << " (" << o->pieces << " pieces, " << g.cellCount() << " cells)\n";
   });

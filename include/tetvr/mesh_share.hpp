@@ -32,6 +32,7 @@ struct MeshShare {
 struct ReadOptions {
   TetrahedralizeOptions tetrahedralize;
   bool keepGrids = false;  // keep the parsed grids for MeshShare::field
+  std::string q;           // a PLOT3D solution file: the path is then its grid (readPlot3d)
 };
 
 // Collective. Throws InputError on every rank, naming the file (the piece)

@@ -190,7 +190,7 @@ std::vector<std::string> seriesFiles(const std::vector<std::string>& args) {
 MeshShare readMeshShare(const std::string& path, const ReadOptions& options, Transport& t) {
   MeshShare share;
   share.path = path;
-  if (endsWith(path, ".pvtu") || endsWith(path, ".vtu")) {
+  if (options.q.empty() && (endsWith(path, ".pvtu") || endsWith(path, ".vtu"))) {
     int pieces = 1;
     if (endsWith(path, ".vtu")) {
       rootOrFail(t, [&] { readVtuPieces(path, 0, 0, &pieces); });
@@ -205,7 +205,7 @@ MeshShare readMeshShare(const std::string& path, const ReadOptions& options, Tra
     }
   }
   rootOrFail(t, [&] {
-    UnstructuredGrid g = readMesh(path);
+    UnstructuredGrid g = options.q.empty() ? readMesh(path) : readPlot3d(path, options.q);
     share.mesh = tetrahedralize(g, options.tetrahedralize, &share.report);
     share.pieces = 1;
     if (options.keepGrids) share.grids.push_back(std::move(g));
