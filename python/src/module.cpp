@@ -311,13 +311,13 @@ NB_MODULE(_tetvr, m) {
 #endif
 
   nb::class_<PyGrid>(m, "Grid")
-      .def_static("read", [](const std::string& path) {
+      .def_static("read", [](const std::string& path, const std::string& q) {
         nb::gil_scoped_release nogil;
         PyGrid g;
         const bool pvtu = path.size() > 5 && path.compare(path.size() - 5, 5, ".pvtu") == 0;
-        g.grid = pvtu ? readPvtu(path) : readMesh(path);
+        g.grid = !q.empty() ? readPlot3d(path, q) : pvtu ? readPvtu(path) : readMesh(path);
         return g;
-      })
+      }, nb::arg("path"), nb::arg("q") = "")
       .def_static("from_arrays",
                   [](const StridedArray& points, const StridedArray& types, const StridedArray& offsets,
                      const StridedArray& connectivity, const nb::dict& pointData, const nb::dict& cellData,

@@ -248,12 +248,15 @@ def _cell_to_point(tets, values, n):
     return np.where(c > 0, s / np.maximum(c, 1), 0.0)
 
 
-def read(path, field: Optional[str] = None) -> Mesh:
-    """Reads any file the CLI reads (.vtk, .vtu, .pvtu, .off). `field` only checks the name exists."""
+def read(path, field: Optional[str] = None, q=None) -> Mesh:
+    """Reads any file the CLI reads (.vtk, .vtu, .pvtu, .off, a PLOT3D grid). `q`: a PLOT3D solution
+    file for the PLOT3D grid `path` (its fields: Density, Momentum, StagnationEnergy, Pressure, ...).
+    `field` only checks the name exists."""
     path = os.fspath(path)
-    if not os.path.exists(path):
-        raise FileNotFoundError(f"{path}: cannot open (no such file)")
-    mesh = Mesh._from_grid(_tetvr.Grid.read(path))
+    for p in (path,) + ((os.fspath(q),) if q is not None else ()):
+        if not os.path.exists(p):
+            raise FileNotFoundError(f"{p}: cannot open (no such file)")
+    mesh = Mesh._from_grid(_tetvr.Grid.read(path, os.fspath(q) if q is not None else ""))
     if field:
         mesh.tetrahedra(field)  # a ValueError naming the file and its arrays if there is no such field
     return mesh
