@@ -1,5 +1,5 @@
 # libFuzzer harnesses (clang): cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DTETVR_FUZZ=ON
-foreach(target vtk vtu off pvtu pvd camera tf npy)
+foreach(target vtk vtu off pvtu pvd camera tf npy plot3d)
   add_executable(fuzz_${target} fuzz_target.cpp)
   target_compile_definitions(fuzz_${target} PRIVATE TETVR_FUZZ_TARGET="${target}")
   target_link_libraries(fuzz_${target} PRIVATE tetvr)

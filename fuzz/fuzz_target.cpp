@@ -6,6 +6,7 @@
 // anything else (a crash, a sanitizer report, another exception) is a finding.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <string>
@@ -59,6 +60,16 @@ void run(const uint8_t* data, size_t size) {
     parseTransferFunction(text, "tf.json");
   } else if (target == "npy") {
     readNpy(toFile(data, size, ".npy"));
+  } else if (target == "plot3d") {
+    // A grid and a solution file in one input: a little-endian uint32 gives
+    // the grid's length, the solution is the rest (absent if empty).
+    uint32_t n = 0;
+    if (size >= 4) n = uint32_t(data[0]) | uint32_t(data[1]) << 8 | uint32_t(data[2]) << 16 | uint32_t(data[3]) << 24;
+    const size_t body = size >= 4 ? size - 4 : 0, gridBytes = std::min<size_t>(n, body);
+    const std::string xyz = toFile(data + (size >= 4 ? 4 : 0), gridBytes, ".xyz");
+    const std::string q = body > gridBytes ? toFile(data + 4 + gridBytes, body - gridBytes, ".q") : "";
+    auto g = readPlot3d(xyz, q);
+    tetrahedralize(g, {});
   } else {
     std::abort();
   }

@@ -8,12 +8,12 @@
 # time (`make fuzz` runs 1800: the 30 CPU-minutes of #15, whatever else the
 # machine is doing; `nice` it to fuzz in the background).
 # Findings land in build-fuzz/findings/<target>/; a finding fails the run.
-#   scripts/fuzz.sh [target ...]        (targets: vtk vtu off pvtu pvd camera tf npy)
+#   scripts/fuzz.sh [target ...]        (targets: vtk vtu off pvtu pvd camera tf npy plot3d)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${SECONDS_PER_TARGET:-20}
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(vtk vtu off pvtu pvd camera tf npy)
+[ ${#targets[@]} -gt 0 ] || targets=(vtk vtu off pvtu pvd camera tf npy plot3d)
 if ! command -v clang++ >/dev/null || ! ls /usr/lib/llvm-*/lib/clang/*/lib/linux/libclang_rt.fuzzer-x86_64.a >/dev/null 2>&1; then
   echo "fuzz: installing clang and its fuzzer runtime" >&2
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
