@@ -22,17 +22,16 @@ build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
 # The NASA Blunt Fin (share/data/bluntfin: its original PLOT3D files and
-# their provenance) made into tetrahedra, its bow shock in density with the
-# legend; and the synthetic wing.
+# their provenance) read directly as hexahedra, its bow shock in density
+# with the legend; and the synthetic wing.
 demo: build
-	python3 scripts/plot3d_to_vtk.py share/data/bluntfin/bluntfinxyz.bin share/data/bluntfin/bluntfinq.bin \
-	  $(BUILD)/bluntfin.vtk
-	$(BUILD)/tetvr render $(BUILD)/bluntfin.vtk --field density --tf share/bluntfin_tf.json \
+	$(BUILD)/tetvr render share/data/bluntfin/bluntfinxyz.bin --q share/data/bluntfin/bluntfinq.bin \
+	  --field density --tf share/bluntfin_tf.json \
 	  --camera share/bluntfin_camera.json --size 800x500 --legend --out demo.png --stats $(BUILD)/demo_stats.json
 	$(BUILD)/tetvr generate wing --cells 200000 --out $(BUILD)/demo_wing.vtu
 	$(BUILD)/tetvr render $(BUILD)/demo_wing.vtu --tf share/wing_tf.json --camera share/wing_camera.json \
 	  --size 800x600 --legend --out demo_wing.png --no-table
-	@echo "wrote demo.png (Blunt Fin) and demo_wing.png; explore it live: $(BUILD)/tetvr view $(BUILD)/bluntfin.vtk"
+	@echo "wrote demo.png (Blunt Fin) and demo_wing.png; explore it live: $(BUILD)/tetvr view share/data/bluntfin/bluntfinxyz.bin --q share/data/bluntfin/bluntfinq.bin"
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
