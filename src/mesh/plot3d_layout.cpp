@@ -28,8 +28,8 @@ uint64_t mulCapped(uint64_t a, uint64_t b, uint64_t limit) {
 }
 
 std::string dimsText(const std::array<int64_t, 3>& d, int nd) {
-  std::string s = std::to_string(d[0]) + "x" + std::to_string(d[1]);
-  if (nd == 3) s += "x" + std::to_string(d[2]);
+  std::string s = std::to_string(d[0]);  // appended piece by piece: GCC 12 warns (-Wrestrict) on a + "x" + b
+  for (int a = 1; a < nd; ++a) s.append(1, 'x').append(std::to_string(d[size_t(a)]));
   return s;
 }
 

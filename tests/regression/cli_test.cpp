@@ -90,7 +90,7 @@ TEST(Cli, BadInputFailsCleanly) {
       {"render " + ok + " --field nope", "no point or cell array named 'nope'"},
       {"render " + ok + " --view sideways", "unknown view"},
       {"render " + ok + " --regions 0", "--regions"},
-      {"info " + write("cli.xyz", "1"), "unknown mesh format"},
+      {"info " + write("cli.unknown", "1"), "unknown mesh format"},  // (.xyz is PLOT3D now)
   };
   for (auto& c : cases) {
     auto r = run(c.args);
