@@ -57,9 +57,10 @@ void addInfo(CLI::App& app) {
     std::cout << "  coincident points: " << dup << "\n";
     TetrahedralizeReport rep;
     TetMesh m = tetrahedralize(g, TetrahedralizeOptions{*field, false}, &rep);
-    std::cout << "  tetrahedra: " << rep.tets << " (zero-volume skipped: " << rep.zeroVolume
-              << ", inverted re-oriented: " << rep.inverted << ", lower-dimensional cells skipped: " << rep.lowerDimensional
-              << ")\n  rendered field: '" << rep.field << "' [" << m.scalarMin << ", " << m.scalarMax << "]"
+    std::cout << "  tetrahedra: " << rep.tets << ", native cells (hexahedra, voxels, wedges, pyramids): "
+              << rep.nativeCells << " (zero-volume skipped: " << rep.zeroVolume << ", inverted re-oriented: "
+              << rep.inverted << ", self-intersecting split into tetrahedra: " << rep.selfIntersecting
+              << ", lower-dimensional cells skipped: " << rep.lowerDimensional << ")\n  rendered field: '" << rep.field << "' [" << m.scalarMin << ", " << m.scalarMax << "]"
               << (rep.fieldFromCells ? (rep.cellToPoint ? " (cell data averaged to points)" : " (cell data, constant per cell)") : "") << "\n";
   });
 }

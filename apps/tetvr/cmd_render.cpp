@@ -112,7 +112,7 @@ void addRender(CLI::App& app) {
     std::string field, tf, camera, view = "iso", size = "512x512", out = "tetvr.png", raw, stats;
     std::string interleave = "scanline", distribution = "auto", simd = "auto";
     double zoom = 1.0, early = 0.999999;
-    bool parallel = false, mergePoints = false, tfRescale = false, table = true, cellToPoint = false, legend = false;
+    bool parallel = false, mergePoints = false, splitCells = false, tfRescale = false, table = true, cellToPoint = false, legend = false;
     int regions = 64, depth = -1, buffers = 2, poll = 16, sync = 1000, orbit = 0, threads = 0, bandRows = 0;
   };
   auto o = std::make_shared<Opts>();
@@ -124,6 +124,9 @@ void addRender(CLI::App& app) {
   cmd->add_flag("--cell-to-point", o->cellToPoint,
                 "Average a cell array onto the points (default: render cell data constant per cell)");
   cmd->add_flag("--merge-points", o->mergePoints, "Merge coincident points (makes seams interior)");
+  cmd->add_flag("--split-cells", o->splitCells,
+                "Split hexahedra, voxels, wedges and pyramids into tetrahedra (default: each rendered with its own "
+                "interpolation)");
   cmd->add_option("--tf", o->tf, "Transfer function JSON (tetvr or ParaView preset format)");
   cmd->add_flag("--tf-rescale", o->tfRescale, "Map the transfer function's own range onto the field's range");
   cmd->add_option("--camera", o->camera, "Camera JSON (VTK conventions)");
@@ -176,6 +179,7 @@ void addRender(CLI::App& app) {
       try {
         ropt.interleave = parseInterleave(o->interleave);
         ropt.simd = parseSimdPath(o->simd);
+        ropt.splitCells = o->splitCells;
         ropt.validate();
       } catch (const InputError& e) {
         throw InputError(flagMessage(e.what()));

@@ -1,6 +1,8 @@
 // The mesh model. Readers produce an UnstructuredGrid (any VTK cell types, any
 // named arrays); tetrahedralize() turns it into the TetMesh the renderer uses:
-// 16-byte nodes carrying the chosen scalar and 16-byte positively oriented tets.
+// 16-byte nodes carrying the chosen scalar, 16-byte positively oriented tets
+// and, unless split, the native cells (hexahedra, voxels, wedges, pyramids)
+// with their own interpolation (docs/rendering_model.md).
 #pragma once
 #include <cstdint>
 #include <map>
@@ -46,10 +48,41 @@ struct UnstructuredGrid {
   void validate() const;
 };
 
-// The renderer's mesh: nodes with one scalar, positively oriented tetrahedra.
+// The last four of a native cell's eight node indices (TetMesh::cellTail).
+struct CellTail {
+  uint32_t v[4];
+};
+
+// A native cell's eight node indices in VTK hexahedron order: a voxel in
+// hexahedron order, a wedge as (0 1 2 2 3 4 5 5), a pyramid as (0 1 2 3 4 4 4
+// 4) (the hexahedron with those nodes repeated has the same geometry and,
+// in VTK's shape functions, the same field). `vtkType` 11, 12, 13 or 14.
+// Throws InputError (naming `where`) for any other type.
+void nativeSlots(int vtkType, const int64_t* ids, int64_t count, int64_t out[8], const std::string& where);
+// The VTK cell types rendered natively (their own interpolation).
+inline bool isNativeType(int vtkType) { return vtkType >= 11 && vtkType <= 14; }
+
+// The renderer's mesh: nodes with one scalar, positively oriented tetrahedra
+// and native cells.
 struct TetMesh {
   std::vector<Node> nodes;
-  std::vector<Cell> cells;
+  std::vector<Cell> cells;  // tetrahedra; for a native cell its first four node indices
+  // Native cells mixed with the tetrahedra: when any is present, each cell's
+  // VTK type (10 for a tetrahedron) and, for native cells, the last four of
+  // its eight node indices (see nativeSlots). Both empty for a tetrahedral
+  // mesh; otherwise one entry per cell.
+  std::vector<uint8_t> cellTypes;
+  std::vector<CellTail> cellTail;
+  bool mixed() const { return !cellTypes.empty(); }
+  mutable std::vector<uint32_t> slotCache;  // viewAsPart's contiguous eight slots per cell (mixed meshes)
+  bool isTet(size_t c) const { return cellTypes.empty() || cellTypes[c] == 10; }
+  // The cell's node indices: 4 for a tetrahedron, else the 8 slots.
+  int cellNodes(size_t c, uint32_t out[8]) const {
+    for (int k = 0; k < 4; ++k) out[k] = cells[c].v[k];
+    if (isTet(c)) return 4;
+    for (int k = 0; k < 4; ++k) out[4 + k] = cellTail[c].v[k];
+    return 8;
+  }
   // Cell data: one value per cell, rendered piecewise constant (the nodes'
   // scalars are then unused). Empty for point data.
   std::vector<float> cellScalars;
@@ -62,14 +95,17 @@ struct TetrahedralizeOptions {
   std::string field;          // point (or cell) array to render; empty: the first
   bool mergePoints = false;   // merge coincident points before splitting cells
   bool cellToPoint = false;   // average a cell array onto the points (default: render it per cell, constant)
+  bool splitCells = false;    // split hexahedra, voxels, wedges and pyramids into tetrahedra (default: native)
 };
 
 struct TetrahedralizeReport {
   size_t inputCells = 0;
   std::map<int, size_t> cellTypes;   // VTK type -> count in the input
-  size_t tets = 0;
+  size_t tets = 0;                   // tetrahedra made (given, or split from other cells)
+  size_t nativeCells = 0;            // hexahedra, voxels, wedges, pyramids kept as they are
   size_t zeroVolume = 0;             // skipped
   size_t inverted = 0;               // re-oriented
+  size_t selfIntersecting = 0;       // native cells whose Jacobian changes sign: split into tetrahedra
   size_t lowerDimensional = 0;       // 0D/1D/2D cells, skipped
   size_t mergedPoints = 0;
   std::string field;
@@ -113,8 +149,11 @@ void writeGridVtu(const std::string& path, const UnstructuredGrid& grid, const s
 enum class SplitMode { Slabs, RoundRobin };
 void writePvtu(const std::string& pvtuPath, const UnstructuredGrid& grid, int pieces, SplitMode mode);
 
-// Splits every 3D cell into tetrahedra conformingly, picks the scalar, merges
-// points if asked, skips zero-volume tets and re-orients inverted ones.
+// Keeps tetrahedra and native cells (hexahedra, voxels, wedges, pyramids;
+// quadratic ones by their corners), or with `splitCells` splits the native
+// cells into tetrahedra conformingly; picks the scalar, merges points if
+// asked, skips zero-volume cells, re-orients inverted ones and splits
+// self-intersecting native cells (docs/rendering_model.md, "Bad cells").
 TetMesh tetrahedralize(const UnstructuredGrid& grid, const TetrahedralizeOptions& options,
                        TetrahedralizeReport* report = nullptr);
 

@@ -1,7 +1,7 @@
 // One rank's part of a distributed mesh, as views of the caller's arrays.
 //
-// Each rank hands the renderer its own tetrahedra: points, cells (four point
-// indices each, local to the rank), one scalar per point or per cell, and
+// Each rank hands the renderer its own cells: points, cells (four point
+// indices per tetrahedron, or mixed cells with their types, local to the rank), one scalar per point or per cell, and
 // optionally a global id per point. Nothing is copied until the renderer
 // builds its compact 16-byte nodes and cells; any numeric type and any
 // stride (a column of a structured array) is read in place.
@@ -19,7 +19,7 @@
 
 namespace tetvr {
 
-enum class ScalarType : uint8_t { Float32, Float64, Int32, Int64, UInt32, UInt64 };
+enum class ScalarType : uint8_t { Float32, Float64, Int32, Int64, UInt32, UInt64, UInt8 };
 
 // A strided view of `count` tuples of `components` numbers of type `type`.
 struct ArrayView {
@@ -59,9 +59,16 @@ enum class NodeOrder : uint8_t {
 
 struct MeshPart {
   ArrayView points;         // 3 components per point
-  ArrayView tets;           // 4 point indices per tetrahedron (any orientation)
+  ArrayView tets;           // 4 point indices per tetrahedron (any orientation), or
+  // mixed cells: `cells` holds 8 point indices per cell in VTK hexahedron
+  // order (a voxel in hexahedron order, a wedge as 0 1 2 2 3 4 5 5, a pyramid
+  // as 0 1 2 3 4 4 4 4, a tetrahedron in the first 4; tetvr::nativeSlots) and
+  // `cellTypes` each cell's VTK type (10 tetrahedron, 11 voxel, 12
+  // hexahedron, 13 wedge, 14 pyramid). Give `tets` or these two.
+  ArrayView cells;
+  ArrayView cellTypes;
   ArrayView pointScalars;   // 1 per point, or
-  ArrayView cellScalars;    // 1 per tetrahedron: rendered piecewise constant
+  ArrayView cellScalars;    // 1 per cell: rendered piecewise constant
   ArrayView globalNodeIds;  // optional: 1 integer per point
   NodeOrder order = NodeOrder::Auto;
   std::string field;        // the scalar's name (stats, legends)
@@ -88,10 +95,11 @@ ArrayView ArrayView::of(std::span<const T> values, int components) {
   else if constexpr (std::is_same_v<T, int64_t> || (std::is_same_v<T, long long> && sizeof(long long) == 8))
     v.type = ScalarType::Int64;
   else if constexpr (std::is_same_v<T, uint32_t>) v.type = ScalarType::UInt32;
+  else if constexpr (std::is_same_v<T, uint8_t>) v.type = ScalarType::UInt8;
   else if constexpr (std::is_same_v<T, uint64_t> || (std::is_same_v<T, unsigned long long> && sizeof(T) == 8))
     v.type = ScalarType::UInt64;
   else
-    static_assert(sizeof(T) == 0, "ArrayView: float, double or a 32/64-bit integer type");
+    static_assert(sizeof(T) == 0, "ArrayView: float, double, uint8 or a 32/64-bit integer type");
   return v;
 }
 

@@ -12,6 +12,8 @@ size_t ArrayView::elementSize() const {
     case ScalarType::Int32:
     case ScalarType::UInt32:
       return 4;
+    case ScalarType::UInt8:
+      return 1;
     default:
       return 8;
   }
@@ -36,6 +38,7 @@ double ArrayView::at(size_t i, int c) const {
     case ScalarType::Int64: return double(load<int64_t>(p));
     case ScalarType::UInt32: return double(load<uint32_t>(p));
     case ScalarType::UInt64: return double(load<uint64_t>(p));
+    case ScalarType::UInt8: return double(load<uint8_t>(p));
   }
   return 0;
 }
@@ -47,6 +50,7 @@ int64_t ArrayView::index(size_t i, int c) const {
     case ScalarType::Int32: return load<int32_t>(p);
     case ScalarType::Int64: return load<int64_t>(p);
     case ScalarType::UInt32: return load<uint32_t>(p);
+    case ScalarType::UInt8: return load<uint8_t>(p);
     case ScalarType::UInt64: {
       uint64_t u = load<uint64_t>(p);
       return u > uint64_t(INT64_MAX) ? -1 : int64_t(u);

@@ -10,45 +10,14 @@
 #include <unordered_map>
 
 #include "mesh/orientation.hpp"
+#include "mesh/split_cells.hpp"
 #include "tetvr/mesh.hpp"
 
 namespace tetvr {
 namespace {
 
-struct Tet4 {
-  uint32_t v[4];
-};
-
-// Emits the two triangles of quad (a b c d) split through its smallest id.
-template <class F>
-void splitQuad(uint32_t a, uint32_t b, uint32_t c, uint32_t d, F&& tri) {
-  uint32_t m = std::min(std::min(a, b), std::min(c, d));
-  if (m == a || m == c) {
-    tri(a, b, c);
-    tri(a, c, d);
-  } else {
-    tri(b, c, d);
-    tri(b, d, a);
-  }
-}
-
-// Cone from the smallest vertex over every face that does not contain it.
-template <class F>
-void coneFromMin(const uint32_t* v, int nv, const std::vector<std::vector<int>>& faces, F&& emit) {
-  uint32_t m = *std::min_element(v, v + nv);
-  for (auto& f : faces) {
-    bool has = false;
-    for (int i : f) has |= v[i] == m;
-    if (has) continue;
-    auto tri = [&](uint32_t a, uint32_t b, uint32_t c) { emit(Tet4{{m, a, b, c}}); };
-    if (f.size() == 3) tri(v[f[0]], v[f[1]], v[f[2]]);
-    else splitQuad(v[f[0]], v[f[1]], v[f[2]], v[f[3]], tri);
-  }
-}
-
-const std::vector<std::vector<int>> kHexFaces = {{0, 1, 2, 3}, {4, 5, 6, 7}, {0, 1, 5, 4},
-                                                 {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
-const std::vector<std::vector<int>> kWedgeFaces = {{0, 1, 2}, {3, 4, 5}, {0, 1, 4, 3}, {1, 2, 5, 4}, {2, 0, 3, 5}};
+using mesh::Tet4;
+using mesh::splitNative;
 
 const DataArray* findArray(const std::vector<DataArray>& a, const std::string& name) {
   for (auto& x : a)
@@ -174,60 +143,74 @@ TetMesh tetrahedralize(const UnstructuredGrid& g, const TetrahedralizeOptions& o
     switch (mesh::orient(m.nodes.data(), cell)) {
       case mesh::Orientation::ZeroVolume: ++r.zeroVolume; return;
       case mesh::Orientation::Inverted: r.inverted += inputTet; break;
-      case mesh::Orientation::Positive: break;
+      default: break;
     }
     m.cells.push_back(cell);
+    if (!m.cellTypes.empty()) {
+      m.cellTypes.push_back(10);
+      m.cellTail.push_back({});
+    }
     // Each tetrahedron of a split cell carries its cell's value.
     if (!cellValue.empty()) m.cellScalars.push_back(float(cellValue[parent]));
   };
+  auto tet = [&](Tet4 t) { emit(t, false); };
+  // A native cell kept as it is (eight slots), or split when it folds over itself.
+  auto native = [&](int type, uint32_t slot[8]) {
+    switch (mesh::orientNative(m.nodes.data(), type, slot)) {
+      case mesh::Orientation::ZeroVolume: ++r.zeroVolume; return;
+      case mesh::Orientation::Inverted: ++r.inverted; break;
+      case mesh::Orientation::SelfIntersecting: ++r.selfIntersecting; splitNative(slot, tet); return;
+      case mesh::Orientation::Positive: break;
+    }
+    if (m.cellTypes.empty()) {  // the first native cell: the tetrahedra so far get their type
+      m.cellTypes.assign(m.cells.size(), 10);
+      m.cellTail.assign(m.cells.size(), CellTail{});
+    }
+    m.cells.push_back(Cell{{slot[0], slot[1], slot[2], slot[3]}});
+    m.cellTail.push_back(CellTail{{slot[4], slot[5], slot[6], slot[7]}});
+    m.cellTypes.push_back(uint8_t(type));
+    ++r.nativeCells;
+    if (!cellValue.empty()) m.cellScalars.push_back(float(cellValue[parent]));
+  };
   m.cells.reserve(nc);
-  uint32_t v[8];
   for (size_t c = 0; c < nc; ++c) {
     parent = c;
-    int type = g.types[c];
+    const int type = g.types[c];
     ++r.cellTypes[type];
     const int64_t* ids = g.connectivity.data() + g.offsets[c];
-    int64_t n = g.offsets[c + 1] - g.offsets[c];
-    auto need = [&](int k) {
-      if (n < k)
-        fail("cell " + std::to_string(c) + " (" + cellTypeName(type) + ") has " + std::to_string(n) +
-             " points, needs " + std::to_string(k));
-      for (int i = 0; i < k; ++i) v[i] = remap[size_t(ids[i])];
+    const int64_t n = g.offsets[c + 1] - g.offsets[c];
+    const std::string where = "cell " + std::to_string(c);
+    // Linear cells must list exactly their nodes; quadratic ones at least
+    // their corners (only the corners are used).
+    auto need = [&](int k, bool exact) {
+      if (exact ? n != k : n < k)
+        fail(where + " (" + cellTypeName(type) + ") has " + std::to_string(n) + " points, needs " +
+             std::to_string(k));
     };
-    auto tet = [&](Tet4 t) { emit(t, false); };
-    switch (type) {
-      case 10:
-      case 24:
-        need(4);
-        emit(Tet4{{v[0], v[1], v[2], v[3]}}, true);
-        break;
-      case 12:
-      case 25:
-      case 29:
-        need(8);
-        coneFromMin(v, 8, kHexFaces, tet);
-        break;
-      case 11: {
-        need(8);
-        uint32_t h[8] = {v[0], v[1], v[3], v[2], v[4], v[5], v[7], v[6]};
-        coneFromMin(h, 8, kHexFaces, tet);
-        break;
-      }
-      case 13:
-      case 26:
-        need(6);
-        coneFromMin(v, 6, kWedgeFaces, tet);
-        break;
-      case 14:
-      case 27:
-        need(5);
-        splitQuad(v[0], v[1], v[2], v[3], [&](uint32_t a, uint32_t b, uint32_t cc) { tet(Tet4{{a, b, cc, v[4]}}); });
-        break;
-      default:
-        ++r.lowerDimensional;
+    if (type == 10 || type == 24) {
+      need(4, type == 10);
+      emit(Tet4{{remap[size_t(ids[0])], remap[size_t(ids[1])], remap[size_t(ids[2])], remap[size_t(ids[3])]}}, true);
+      continue;
+    }
+    // The linear cell of a quadratic one: its corners.
+    const int linear = type == 25 || type == 29 ? 12 : type == 26 ? 13 : type == 27 ? 14 : type;
+    if (!isNativeType(linear)) {
+      ++r.lowerDimensional;
+      continue;
+    }
+    const int corners = linear == 13 ? 6 : linear == 14 ? 5 : 8;
+    need(corners, linear == type);
+    int64_t s8[8];
+    nativeSlots(linear, ids, corners, s8, g.source + ": " + where);
+    uint32_t slot[8];
+    for (int k = 0; k < 8; ++k) slot[k] = remap[size_t(s8[k])];
+    if (opt.splitCells) {
+      splitNative(slot, tet);
+    } else {
+      native(linear, slot);
     }
   }
-  r.tets = m.cells.size();
+  r.tets = m.cells.size() - r.nativeCells;
   if (m.cells.empty()) fail("no 3D cells with non-zero volume: nothing to render");
   m.scalarMin = 1e300;
   m.scalarMax = -1e300;
@@ -238,8 +221,11 @@ TetMesh tetrahedralize(const UnstructuredGrid& g, const TetrahedralizeOptions& o
   if (!m.cellScalars.empty()) {
     for (float s : m.cellScalars) extend(s);
   } else {
-    for (auto& cell : m.cells)
-      for (uint32_t i : cell.v) extend(m.nodes[i].s);
+    for (size_t c = 0; c < m.cells.size(); ++c) {
+      uint32_t v[8];
+      const int k = m.cellNodes(c, v);
+      for (int i = 0; i < k; ++i) extend(m.nodes[v[i]].s);
+    }
   }
   return m;
 }

@@ -94,6 +94,36 @@ TetMesh loadTetMesh(const std::string& path, const TetrahedralizeOptions& option
   return tetrahedralize(readMesh(path), options, report);
 }
 
+void nativeSlots(int type, const int64_t* v, int64_t count, int64_t out[8], const std::string& where) {
+  auto need = [&](int64_t k) {
+    if (count < k)
+      throw InputError(where + " (" + cellTypeName(type) + ") has " + std::to_string(count) + " points, needs " +
+                       std::to_string(k));
+  };
+  switch (type) {
+    case 12: need(8); for (int k = 0; k < 8; ++k) out[k] = v[k]; return;
+    case 11: {
+      need(8);
+      static constexpr int kVoxel[8] = {0, 1, 3, 2, 4, 5, 7, 6};
+      for (int k = 0; k < 8; ++k) out[k] = v[kVoxel[k]];
+      return;
+    }
+    case 13: {
+      need(6);
+      const int64_t s[8] = {v[0], v[1], v[2], v[2], v[3], v[4], v[5], v[5]};
+      for (int k = 0; k < 8; ++k) out[k] = s[k];
+      return;
+    }
+    case 14: {
+      need(5);
+      const int64_t s[8] = {v[0], v[1], v[2], v[3], v[4], v[4], v[4], v[4]};
+      for (int k = 0; k < 8; ++k) out[k] = s[k];
+      return;
+    }
+    default: throw InputError(where + ": cell type " + std::to_string(type) + " (" + cellTypeName(type) + ") is not a native cell");
+  }
+}
+
 Bounds TetMesh::bounds() const {
   Bounds b;
   for (auto& n : nodes) b.extend(Vec3(n.x, n.y, n.z));
@@ -104,7 +134,17 @@ MeshPart viewAsPart(const TetMesh& m) {
   MeshPart p;
   if (!m.cells.empty()) {
     p.points = ArrayView::of(&m.nodes[0].x, m.nodes.size(), 3, sizeof(Node));
-    p.tets = ArrayView::of(&m.cells[0].v[0], m.cells.size(), 4, sizeof(Cell));
+    if (m.mixed()) {
+      // The eight slots of each cell, contiguous for the view.
+      auto& slots = m.slotCache;
+      slots.resize(m.cells.size() * 8);
+      for (size_t c = 0; c < m.cells.size(); ++c)
+        for (int k = 0; k < 4; ++k) slots[8 * c + size_t(k)] = m.cells[c].v[k], slots[8 * c + 4 + size_t(k)] = m.cellTail[c].v[k];
+      p.cells = ArrayView::of(slots.data(), m.cells.size(), 8);
+      p.cellTypes = ArrayView::of(m.cellTypes.data(), m.cellTypes.size(), 1);
+    } else {
+      p.tets = ArrayView::of(&m.cells[0].v[0], m.cells.size(), 4, sizeof(Cell));
+    }
     if (m.cellScalars.empty()) p.pointScalars = ArrayView::of(&m.nodes[0].s, m.nodes.size(), 1, sizeof(Node));
   }
   if (!m.cellScalars.empty()) p.cellScalars = ArrayView::of<float>(m.cellScalars);
@@ -116,10 +156,21 @@ MeshPart viewAsPart(const TetMesh& m) {
 void appendMesh(TetMesh& into, const TetMesh& piece) {
   const uint32_t base = uint32_t(into.nodes.size());
   into.nodes.insert(into.nodes.end(), piece.nodes.begin(), piece.nodes.end());
+  const size_t before = into.cells.size();
   into.cells.reserve(into.cells.size() + piece.cells.size());
   for (Cell c : piece.cells) {
     for (auto& v : c.v) v += base;
     into.cells.push_back(c);
+  }
+  if (piece.mixed() || into.mixed()) {
+    if (!into.mixed()) into.cellTypes.assign(before, 10), into.cellTail.assign(before, CellTail{});
+    for (size_t c = 0; c < piece.cells.size(); ++c) {
+      into.cellTypes.push_back(piece.mixed() ? piece.cellTypes[c] : uint8_t(10));
+      CellTail t = piece.mixed() ? piece.cellTail[c] : CellTail{};
+      if (!piece.isTet(c))
+        for (auto& v : t.v) v += base;
+      into.cellTail.push_back(t);
+    }
   }
   into.cellScalars.insert(into.cellScalars.end(), piece.cellScalars.begin(), piece.cellScalars.end());
   into.field = piece.field;

@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "mesh/orientation.hpp"
+#include "mesh/split_cells.hpp"
 
 namespace tetvr::partition {
 namespace {
@@ -18,10 +19,11 @@ struct NodeRecord {
   uint64_t id;  // global id or point index (unused for coordinate order)
 };
 struct CellRecord {
-  uint32_t v[4];  // into the source's node records for this destination
+  uint32_t v[8];  // into the source's node records for this destination (a tetrahedron: the first 4)
   float s;        // cell value (cell data)
+  uint32_t type;  // VTK type
 };
-static_assert(sizeof(NodeRecord) == 24 && sizeof(CellRecord) == 20, "records go on the wire");
+static_assert(sizeof(NodeRecord) == 24 && sizeof(CellRecord) == 40, "records go on the wire");
 
 template <class T>
 std::vector<std::byte> asBytes(const std::vector<T>& v) {
@@ -68,16 +70,29 @@ Assembled assemble(const MeshPart& part, Distribution distribution, Transport& t
   NodeOrder order = part.order == NodeOrder::Auto
                         ? (part.globalNodeIds.empty() ? NodeOrder::Coordinates : NodeOrder::GlobalIds)
                         : part.order;
-  const size_t np = part.points.count, nc = part.tets.count;
+  const bool mixedIn = !part.cells.empty() || !part.cellTypes.empty();
+  const ArrayView& conn = mixedIn ? part.cells : part.tets;
+  const size_t np = part.points.count, nc = conn.count;
   bool cellData = !part.cellScalars.empty();
   Assembled out;
   std::vector<Node> nodes(np);
-  std::vector<Cell> cells;
+  struct Slots {
+    uint32_t v[8];
+    uint8_t type;
+  };
+  std::vector<Slots> cells;
   std::vector<uint32_t> kept;  // the part's cell index of each kept cell
   allOrFail(t, [&] {
     auto fail = [&](const std::string& w) { throw InputError(who + ": " + w); };
     if (np && (!part.points.data || part.points.components != 3)) fail("points need 3 components (x, y, z)");
-    if (nc && (!part.tets.data || part.tets.components != 4)) fail("tetrahedra need 4 point indices each");
+    if (mixedIn) {
+      if (!part.tets.empty()) fail("give tetrahedra or mixed cells (cells and cell types), not both");
+      if (nc && (!part.cells.data || part.cells.components != 8)) fail("mixed cells need 8 point indices each");
+      if (part.cellTypes.count != nc || (nc && part.cellTypes.components != 1))
+        fail("cell types: " + std::to_string(part.cellTypes.count) + " types for " + std::to_string(nc) + " cells");
+    } else if (nc && (!part.tets.data || part.tets.components != 4)) {
+      fail("tetrahedra need 4 point indices each");
+    }
     if (np > 0xfffffff0u || nc > 0xfffffff0u) fail("more than 2^32 points or cells on one rank are not supported");
     if (cellData && !part.pointScalars.empty()) fail("give point scalars or cell scalars, not both");
     const ArrayView& sv = cellData ? part.cellScalars : part.pointScalars;
@@ -102,19 +117,36 @@ Assembled assemble(const MeshPart& part, Distribution distribution, Transport& t
     cells.reserve(nc);
     kept.reserve(nc);
     for (size_t c = 0; c < nc; ++c) {
-      Cell cell;
-      for (int k = 0; k < 4; ++k) {
-        int64_t v = part.tets.index(c, k);
+      Slots cell{};
+      const int64_t type = mixedIn ? part.cellTypes.index(c) : 10;
+      if (type != 10 && !isNativeType(int(type)))
+        fail("cell " + std::to_string(c) + " has type " + std::to_string(type) +
+             ": expected 10 (tetrahedron), 11 (voxel), 12 (hexahedron), 13 (wedge) or 14 (pyramid)");
+      cell.type = uint8_t(type);
+      const int k = type == 10 ? 4 : 8;
+      for (int j = 0; j < k; ++j) {
+        int64_t v = conn.index(c, j);
         if (v < 0 || uint64_t(v) >= np)
-          fail("tetrahedron " + std::to_string(c) + " uses point " + (v < 0 ? std::string("(invalid)") : std::to_string(v)) +
-               ", outside [0, " + std::to_string(np) + ")");
-        cell.v[k] = uint32_t(v);
+          fail(std::string(type == 10 ? "tetrahedron " : "cell ") + std::to_string(c) + " uses point " +
+               (v < 0 ? std::string("(invalid)") : std::to_string(v)) + ", outside [0, " + std::to_string(np) + ")");
+        cell.v[j] = uint32_t(v);
       }
       if (cellData && !fitsFloat(sv.at(c))) fail("cell " + std::to_string(c) + " has a non-finite or out-of-range scalar");
-      switch (mesh::orient(nodes.data(), cell)) {
-        case mesh::Orientation::ZeroVolume: ++out.report.zeroVolume; continue;
-        case mesh::Orientation::Inverted: ++out.report.inverted; break;
-        case mesh::Orientation::Positive: break;
+      if (type == 10) {
+        Cell tet{{cell.v[0], cell.v[1], cell.v[2], cell.v[3]}};
+        switch (mesh::orient(nodes.data(), tet)) {
+          case mesh::Orientation::ZeroVolume: ++out.report.zeroVolume; continue;
+          case mesh::Orientation::Inverted: ++out.report.inverted; break;
+          default: break;
+        }
+        for (int j = 0; j < 4; ++j) cell.v[j] = tet.v[j];
+      } else {
+        switch (mesh::orientNative(nodes.data(), int(type), cell.v)) {
+          case mesh::Orientation::ZeroVolume: ++out.report.zeroVolume; continue;
+          case mesh::Orientation::Inverted: ++out.report.inverted; break;
+          case mesh::Orientation::SelfIntersecting: ++out.report.selfIntersecting; break;
+          case mesh::Orientation::Positive: break;
+        }
       }
       cells.push_back(cell);
       kept.push_back(uint32_t(c));
@@ -154,8 +186,10 @@ Assembled assemble(const MeshPart& part, Distribution distribution, Transport& t
     if (list.empty()) continue;
     auto& pts = route.sendPoints[size_t(d)];
     for (uint32_t k : list)
-      for (uint32_t v : cells[k].v)
+      for (int j = 0; j < (cells[k].type == 10 ? 4 : 8); ++j) {
+        const uint32_t v = cells[k].v[j];
         if (slot[v] == UINT32_MAX) slot[v] = 0, pts.push_back(v);
+      }
     std::sort(pts.begin(), pts.end());
     std::vector<NodeRecord> nr(pts.size());
     for (size_t i = 0; i < pts.size(); ++i) {
@@ -170,7 +204,8 @@ Assembled assemble(const MeshPart& part, Distribution distribution, Transport& t
     for (size_t i = 0; i < list.size(); ++i) {
       const uint32_t k = list[i];
       CellRecord& r = cr[i];
-      for (int j = 0; j < 4; ++j) r.v[j] = slot[cells[k].v[j]];
+      r.type = cells[k].type;
+      for (int j = 0; j < (r.type == 10 ? 4 : 8); ++j) r.v[j] = slot[cells[k].v[j]];
       r.s = cellData ? float(part.cellScalars.at(kept[k])) : 0.0f;
       sc.push_back(kept[k]);
     }
@@ -227,6 +262,8 @@ Assembled assemble(const MeshPart& part, Distribution distribution, Transport& t
   // Cells, with their indices into the concatenated node records.
   m.cells.resize(cellsIn.size());
   out.cellIds.resize(cellsIn.size());
+  const bool anyNative = std::any_of(cellsIn.begin(), cellsIn.end(), [](const CellRecord& r) { return r.type != 10; });
+  if (anyNative) m.cellTypes.resize(cellsIn.size()), m.cellTail.resize(cellsIn.size());
   if (cellData) m.cellScalars.resize(cellsIn.size());
   size_t c = 0, nodeBase = 0;
   for (int s = 0; s < P; ++s) {
@@ -239,6 +276,11 @@ Assembled assemble(const MeshPart& part, Distribution distribution, Transport& t
     for (size_t i = 0; i < k; ++i, ++c) {
       const CellRecord& r = cellsIn[c];
       for (int j = 0; j < 4; ++j) m.cells[c].v[j] = newIndex[nodeBase + r.v[j]];
+      if (anyNative) {
+        m.cellTypes[c] = uint8_t(r.type);
+        if (r.type != 10)
+          for (int j = 0; j < 4; ++j) m.cellTail[c].v[j] = newIndex[nodeBase + r.v[4 + j]];
+      }
       out.cellIds[c] = f0 + j0 + i * step;
       if (cellData) m.cellScalars[c] = r.s;
     }
@@ -248,13 +290,50 @@ Assembled assemble(const MeshPart& part, Distribution distribution, Transport& t
   return out;
 }
 
+void splitNativeCells(Assembled& a) {
+  TetMesh& m = a.mesh;
+  if (!m.mixed()) return;
+  std::vector<Cell> cells;
+  std::vector<uint64_t> ids;
+  std::vector<float> values;
+  std::vector<uint32_t>& parent = a.route.cellParent;
+  cells.reserve(m.cells.size() * 2);
+  // Ids keep the serial order: cell g's tetrahedra take 8 g + k (at most 6 per cell).
+  for (size_t c = 0; c < m.cells.size(); ++c) {
+    uint64_t k = 0;
+    auto emit = [&](mesh::Tet4 t) {
+      Cell cell{{t.v[0], t.v[1], t.v[2], t.v[3]}};
+      if (mesh::orient(m.nodes.data(), cell) == mesh::Orientation::ZeroVolume) return;
+      cells.push_back(cell);
+      ids.push_back(a.cellIds.empty() ? 0 : a.cellIds[c] * 8 + k++);
+      parent.push_back(uint32_t(c));
+      if (!m.cellScalars.empty()) values.push_back(m.cellScalars[c]);
+    };
+    if (m.isTet(c)) {
+      emit(mesh::Tet4{{m.cells[c].v[0], m.cells[c].v[1], m.cells[c].v[2], m.cells[c].v[3]}});
+      continue;
+    }
+    uint32_t slot[8];
+    m.cellNodes(c, slot);
+    mesh::splitNative(slot, emit);
+  }
+  m.cells = std::move(cells);
+  m.cellTypes = {};
+  m.cellTail = {};
+  if (!m.cellScalars.empty()) m.cellScalars = std::move(values);
+  if (!a.cellIds.empty()) a.cellIds = std::move(ids);
+}
+
 void globalScalarRange(TetMesh& m, Transport& t) {
   double lo = 1e300, hi = -1e300;
   if (!m.cellScalars.empty()) {
     for (float s : m.cellScalars) lo = std::min(lo, double(s)), hi = std::max(hi, double(s));
   } else {
-    for (const Cell& c : m.cells)
-      for (uint32_t v : c.v) lo = std::min(lo, double(m.nodes[v].s)), hi = std::max(hi, double(m.nodes[v].s));
+    for (size_t c = 0; c < m.cells.size(); ++c) {
+      uint32_t v[8];
+      const int k = m.cellNodes(c, v);
+      for (int i = 0; i < k; ++i) lo = std::min(lo, double(m.nodes[v[i]].s)), hi = std::max(hi, double(m.nodes[v[i]].s));
+    }
   }
   double r[2] = {lo, -hi};
   t.allreduceMin(r);
@@ -299,7 +378,10 @@ void routeScalars(const ScalarRoute& route, const MeshPart& values, const std::v
   auto in = fromBytes<float>(exchange(out, route.moved, t, nullptr));
   if (cellData) {
     mesh.cellScalars.resize(mesh.cells.size());
-    for (size_t c = 0; c < mesh.cells.size(); ++c) mesh.cellScalars[c] = in[cellOrder.empty() ? c : cellOrder[c]];
+    for (size_t c = 0; c < mesh.cells.size(); ++c) {
+      const uint32_t a = cellOrder.empty() ? uint32_t(c) : cellOrder[c];  // the assembled cell
+      mesh.cellScalars[c] = in[route.cellParent.empty() ? a : route.cellParent[a]];
+    }
   } else {
     mesh.cellScalars.clear();
     for (size_t i = 0; i < mesh.nodes.size(); ++i) mesh.nodes[i].s = in[route.nodeFrom[i]];

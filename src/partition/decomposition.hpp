@@ -25,11 +25,15 @@ struct ScalarRoute {
   // Renderer node i takes received value nodeFrom[i]; renderer cell c (before
   // the k-d reordering) takes received cell value cellFrom[c].
   std::vector<uint32_t> nodeFrom, cellFrom;
+  // With split cells (RenderOptions::splitCells): each renderer cell's
+  // assembled (unsplit) cell, whose value it takes. Empty otherwise.
+  std::vector<uint32_t> cellParent;
 };
 
 struct AssembleReport {
   uint64_t zeroVolume = 0;  // skipped on this rank
   uint64_t inverted = 0;    // re-oriented on this rank
+  uint64_t selfIntersecting = 0;  // native cells whose Jacobian changes sign (rendered as they are)
   uint64_t bytesReceived = 0;  // node and cell records from other ranks
 };
 
@@ -43,6 +47,12 @@ struct Assembled {
 // Collective: every rank calls it with its part. Throws InputError on every
 // rank, naming the failing rank's part, if any part is invalid.
 Assembled assemble(const MeshPart& part, Distribution distribution, Transport& transport);
+
+// Splits the assembled native cells into tetrahedra (RenderOptions::
+// splitCells): conforming across ranks, since the nodes are in canonical
+// order. Cell ids stay in the same serial order; the route learns each
+// tetrahedron's parent cell.
+void splitNativeCells(Assembled& a);
 
 // Collective: sends new point (or cell) values along `route`. `mesh.nodes[i].s`
 // or `mesh.cellScalars[c]` receive them; `cellOrder[c]` is the assembled index

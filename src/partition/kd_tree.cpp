@@ -9,18 +9,19 @@ namespace tetvr::partition {
 KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, const std::vector<uint64_t>& cellIds) {
   if (nregions < 1) throw InputError("regions must be at least 1");
   const size_t n = mesh.cells.size();
+  // A cell's centroid: the mean of its node slots (a tetrahedron's four).
   std::vector<float> centroid(n * 3);
-  for (size_t c = 0; c < n; ++c)
+  Bounds local;  // the root box: the global bounds of all nodes used
+  for (size_t c = 0; c < n; ++c) {
+    uint32_t v[8];
+    const int k = mesh.cellNodes(c, v);
     for (int a = 0; a < 3; ++a) {
       double s = 0;
-      for (uint32_t v : mesh.cells[c].v) s += (&mesh.nodes[v].x)[a];
-      centroid[3 * c + size_t(a)] = float(s / 4.0);
+      for (int i = 0; i < k; ++i) s += (&mesh.nodes[v[i]].x)[a];
+      centroid[3 * c + size_t(a)] = float(s / k);
     }
-
-  // The root box: the global bounds of all nodes used.
-  Bounds local;
-  for (auto& cell : mesh.cells)
-    for (uint32_t v : cell.v) local.extend(Vec3(mesh.nodes[v].x, mesh.nodes[v].y, mesh.nodes[v].z));
+    for (int i = 0; i < k; ++i) local.extend(Vec3(mesh.nodes[v[i]].x, mesh.nodes[v[i]].y, mesh.nodes[v[i]].z));
+  }
   double lo[3] = {local.lo.x, local.lo.y, local.lo.z}, hi[3] = {local.hi.x, local.hi.y, local.hi.z};
   comm.allreduceMin(lo);
   comm.allreduceMax(hi);
@@ -131,6 +132,9 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, const std::vect
   auto globalId = [&](uint32_t c) { return cellIds.empty() ? uint64_t(c) * P + me : cellIds[c]; };
   std::vector<Cell> cells;
   cells.reserve(n);
+  std::vector<uint8_t> types;
+  std::vector<CellTail> tails;
+  if (mesh.mixed()) types.reserve(n), tails.reserve(n);
   std::vector<float> values;
   values.reserve(mesh.cellScalars.size());
   tree.cellOrder.reserve(n);
@@ -147,11 +151,14 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, const std::vect
     double idLo = 1e300, idHi = -1e300;
     for (uint32_t c : members[r]) {
       cells.push_back(mesh.cells[c]);
+      if (mesh.mixed()) types.push_back(mesh.cellTypes[c]), tails.push_back(mesh.cellTail[c]);
       tree.cellOrder.push_back(c);
       if (!mesh.cellScalars.empty()) values.push_back(mesh.cellScalars[c]);
       idLo = std::min(idLo, double(globalId(c)));
       idHi = std::max(idHi, double(globalId(c)));
-      for (uint32_t v : mesh.cells[c].v) b.extend(Vec3(mesh.nodes[v].x, mesh.nodes[v].y, mesh.nodes[v].z));
+      uint32_t v[8];
+      const int k = mesh.cellNodes(c, v);
+      for (int i = 0; i < k; ++i) b.extend(Vec3(mesh.nodes[v[i]].x, mesh.nodes[v[i]].y, mesh.nodes[v[i]].z));
     }
     reg.end = uint32_t(cells.size());
     for (int a = 0; a < 3; ++a) {
@@ -184,6 +191,7 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, const std::vect
     }
   }
   mesh.cells = std::move(cells);
+  if (mesh.mixed()) mesh.cellTypes = std::move(types), mesh.cellTail = std::move(tails);
   if (!mesh.cellScalars.empty()) mesh.cellScalars = std::move(values);
   return tree;
 }

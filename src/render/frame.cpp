@@ -1,5 +1,7 @@
 #include "render/frame.hpp"
 
+#include "render/native_cell.hpp"
+
 #include <stdexcept>
 
 namespace tetvr::render {
@@ -116,7 +118,8 @@ void Frame::bin(int thread) {
     at += n;
     w.binned += c1 - c0;
     for (uint32_t c = c0; c < c1; ++c) {
-      const Footprint fp = footprint(fc, m_r.mesh.cells[c].v);
+      w.binNative += !m_r.mesh.isTet(c);
+      const Footprint fp = meshFootprint(fc, m_r.mesh, c);
       if (fp.kind == Footprint::Culled) {
         ++w.binCulled;
         continue;
@@ -158,7 +161,7 @@ void Frame::scan(Lane& lane, Work& w) {
   if (ex) ex->beginFrame(&tl);
   const ImagePartition& part = *lane.part;
   const partition::KdTree& tree = m_r.tree;
-  const std::vector<Cell>& cells = m_r.mesh.cells;
+  const TetMesh& mesh = m_r.mesh;
   const float* cellValue = m_r.mesh.cellScalars.empty() ? nullptr : m_r.mesh.cellScalars.data();
   const FrameContext fc{&m_view, m_r.mesh.nodes.data(), m_r.proj.data(), m_r.behind.data(), &m_pre, m_r.span, &m_spans};
   ScanCounters& sc = w.counters;
@@ -178,7 +181,7 @@ void Frame::scan(Lane& lane, Work& w) {
         for (size_t i = 0; i < list.size(); ++i) {
           if (i % 4096 == 0) m_r.checkCancel();
           const uint32_t c = list[i];
-          scanConvertCell(fc, cells[c], cellValue ? cellValue + c : nullptr, lane.rows, sink, sc, lane.scratch);
+          scanConvertMeshCell(fc, mesh, c, cellValue, lane.rows, sink, sc, lane.scratch);
         }
       }
       tl.to(Component::Misc);
@@ -189,7 +192,7 @@ void Frame::scan(Lane& lane, Work& w) {
       m_r.checkCancel();
       tl.to(Component::Scvt);
       for (uint32_t c = reg.begin; c < reg.end; ++c)
-        scanConvertCell(fc, cells[c], cellValue ? cellValue + c : nullptr, lane.rows, sink, sc, lane.scratch);
+        scanConvertMeshCell(fc, mesh, c, cellValue, lane.rows, sink, sc, lane.scratch);
       tl.to(Component::Misc);
     }
     return;
@@ -257,7 +260,7 @@ void Frame::scan(Lane& lane, Work& w) {
           const uint32_t e = std::min(stop, c + block);
           while (c < e) {
             cellOrder = uint32_t(base + tree.cellPlace[c]);
-            scanConvertCell(fc, cells[c], cellValue ? cellValue + c : nullptr, lane.rows, sink, sc, lane.scratch);
+            scanConvertMeshCell(fc, mesh, c, cellValue, lane.rows, sink, sc, lane.scratch);
             ++c;
             if (merge->added() >= batchLimit) break;
           }
@@ -270,7 +273,7 @@ void Frame::scan(Lane& lane, Work& w) {
           tl.to(Component::Scvt);
           for (uint32_t n = 0; n < block && here(k); ++n, k = nextBinned()) {
             cellOrder = uint32_t(base + tree.cellPlace[k]);
-            scanConvertCell(fc, cells[k], cellValue ? cellValue + k : nullptr, lane.rows, sink, sc, lane.scratch);
+            scanConvertMeshCell(fc, mesh, k, cellValue, lane.rows, sink, sc, lane.scratch);
             ++at;
             if (merge->added() >= batchLimit) break;
           }
@@ -308,11 +311,13 @@ void Frame::collect(FrameStats& st) {
   // with several, the binning's (each cell is binned once).
   const Work& first = m_work[0];
   st.cells = first.counters.cells;
+  st.nativeCells = first.counters.nativeCells;
   st.culledCells = first.counters.culled;
   st.clippedCells = first.counters.clipped;
   if (m_work.size() > 1) {
-    st.cells = st.culledCells = st.clippedCells = 0;
-    for (const Work& w : m_work) st.cells += w.binned, st.culledCells += w.binCulled, st.clippedCells += w.binClipped;
+    st.cells = st.culledCells = st.clippedCells = st.nativeCells = 0;
+    for (const Work& w : m_work)
+      st.cells += w.binned, st.culledCells += w.binCulled, st.clippedCells += w.binClipped, st.nativeCells += w.binNative;
   }
   st.culledRegions = m_culledRegions;
   uint64_t primary = 0;
@@ -323,6 +328,7 @@ void Frame::collect(FrameStats& st) {
     const Lane& lane = m_r.lanes[t];
     const auto& k = w.counters;
     st.segments += k.segments;
+    st.nativeSegments += k.nativeSegments;
     st.setups += k.setups;
     primary += k.primary;
     const auto& mc = lane.store->counters();

@@ -37,7 +37,7 @@ class Frame {
     stats::Timeline tl;
     std::array<double, stats::kComponents> times{};
     ScanCounters counters;
-    uint64_t binned = 0, binCulled = 0, binClipped = 0;  // the cells this thread binned
+    uint64_t binned = 0, binCulled = 0, binClipped = 0, binNative = 0;  // the cells this thread binned
     uint64_t peakHeld = 0;
   };
   void project(int thread);

@@ -136,7 +136,8 @@ void checkImageMemory(const RenderOptions& o, int ranks, int threads, bool root)
 // Before the cells are dealt: this rank's share of them (its own, or 1/P of
 // all when dealt round robin) and the image, against the memory available.
 void checkRunMemory(const MeshPart& p, const RenderOptions& o, Transport& t) {
-  double counts[2] = {double(p.tets.count), double(p.tets.count)};
+  const uint64_t given = p.tets.count + p.cells.count;
+  double counts[2] = {double(given), double(given)};
   t.allreduceSum({counts, 1});
   const double share = o.distribution == Distribution::RoundRobin ? counts[0] / t.size() : counts[1];
   const size_t mesh = estimateMeshBytes(uint64_t(share));
@@ -163,11 +164,14 @@ void RendererState::build(const MeshPart& p, const RenderOptions& o, Transport* 
   const double t0 = t->wtime();
   allOrFail(*t, [&] { checkRunMemory(p, options, *t); });
   partition::Assembled a = partition::assemble(p, options.distribution, *t);
+  if (options.splitCells) partition::splitNativeCells(a);
   mesh = std::move(a.mesh);
   route = std::move(a.route);
-  setup.inputCells = p.tets.count;
+  setup.inputCells = p.tets.count + p.cells.count;
   setup.zeroVolume = a.report.zeroVolume;
   setup.inverted = a.report.inverted;
+  setup.selfIntersecting = a.report.selfIntersecting;
+  for (size_t c = 0; c < mesh.cells.size(); ++c) setup.nativeCells += !mesh.isTet(c);
   setup.cells = mesh.cells.size();
   setup.nodes = mesh.nodes.size();
   setup.bytesReceived = a.report.bytesReceived;

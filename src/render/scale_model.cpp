@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <unordered_map>
 
-#include "render/scan_converter.hpp"
+#include "render/native_cell.hpp"
 #include "transfer/preintegrator.hpp"
 #include "view/view_transform.hpp"
 
@@ -18,8 +18,11 @@ ScaleModel::ScaleModel(const TetMesh& mesh, const Camera& camera, const Transfer
     : m_W(W), m_H(H), m_cells(mesh.cells.size()) {
   // The renderer's scene bounds: those of the nodes its cells use.
   Bounds b;
-  for (auto& c : mesh.cells)
-    for (uint32_t v : c.v) b.extend(Vec3(mesh.nodes[v].x, mesh.nodes[v].y, mesh.nodes[v].z));
+  for (size_t c = 0; c < mesh.cells.size(); ++c) {
+    uint32_t v[8];
+    const int n = mesh.cellNodes(c, v);
+    for (int i = 0; i < n; ++i) b.extend(Vec3(mesh.nodes[v[i]].x, mesh.nodes[v[i]].y, mesh.nodes[v[i]].z));
+  }
   view::ViewTransform vt(camera, W, H, b);
   std::vector<view::ProjectedNode> proj;
   std::vector<uint8_t> behind;
@@ -38,11 +41,11 @@ ScaleModel::ScaleModel(const TetMesh& mesh, const Camera& camera, const Transfer
   m_rowHi.assign(mesh.cells.size(), kCulled);
   for (size_t i = 0; i < mesh.cells.size(); ++i) {
     current = uint32_t(i);
-    const render::Footprint fp = render::footprint(fc, mesh.cells[i].v);
+    const render::Footprint fp = render::meshFootprint(fc, mesh, uint32_t(i));
     if (fp.kind == render::Footprint::Clipped) m_rowLo[i] = m_rowHi[i] = kClipped;
     if (fp.kind == render::Footprint::Box) m_rowLo[i] = int32_t(fp.y0), m_rowHi[i] = int32_t(fp.y1);
-    render::scanConvertCell(fc, mesh.cells[i], mesh.cellScalars.empty() ? nullptr : &mesh.cellScalars[i], {}, sink, k,
-                            scratch);
+    render::scanConvertMeshCell(fc, mesh, uint32_t(i), mesh.cellScalars.empty() ? nullptr : mesh.cellScalars.data(), {},
+                                sink, k, scratch);
   }
 }
 

@@ -48,6 +48,7 @@ struct ScanCounters {
   uint64_t setups = 0;     // cells set up for rasterisation (edges, faces)
   uint64_t primary = 0;    // of those, cells whose first row lies in these rows' bands
   uint64_t skipped = 0;    // cells on the image that touch none of these rows
+  uint64_t nativeCells = 0, nativeSegments = 0;  // of the above, hexahedra, voxels, wedges and pyramids
 };
 
 // `constant`: the cell's value for cell data (the scalar is then constant

@@ -30,6 +30,16 @@ PreIntegrator::PreIntegrator(const TransferFunction& tf) {
   m_intervals.push_back(make(m_breaks.front(), m_breaks.front(), true, true));  // s below the first point
   for (size_t i = 0; i + 1 < m_breaks.size(); ++i) m_intervals.push_back(make(m_breaks[i], m_breaks[i + 1], false, true));
   m_intervals.push_back(make(m_breaks.back(), m_breaks.back(), false, false));  // above the last point
+  for (size_t k = 0; k < m_intervals.size(); ++k) {
+    const Interval& iv = m_intervals[k];
+    const double w = k > 0 && k + 1 < m_intervals.size() ? m_breaks[k] - m_breaks[k - 1] : 0.0;
+    m_extremes.tau = std::max({m_extremes.tau, std::fabs(iv.t), std::fabs(iv.t + iv.dt * w)});
+    m_extremes.dtau = std::max(m_extremes.dtau, std::fabs(iv.dt));
+    for (int c = 0; c < 3; ++c) {
+      m_extremes.c = std::max({m_extremes.c, std::fabs(iv.c[c]), std::fabs(iv.c[c] + iv.dc[c] * w)});
+      m_extremes.dc = std::max(m_extremes.dc, std::fabs(iv.dc[c]));
+    }
+  }
   // A uniform lookup for the interval of a scalar value.
   const int nbins = kBins;
   m_lo = m_breaks.front();

@@ -50,6 +50,19 @@ class PreIntegrator {
   };
   Tables tables() const { return {m_intervals.data(), m_clean.data(), m_lo, m_invWidth, kBins}; }
 
+  // For the native cells' integral (render/native_integral.cpp): the sorted
+  // control points, the interval k (between control points k - 1 and k; the
+  // first and last clamped) and the one holding s.
+  const std::vector<double>& breaks() const { return m_breaks; }
+  const Interval& interval(int k) const { return m_intervals[size_t(k)]; }
+  int intervalIndex(double s) const { return intervalOf(s); }
+  // Over the whole TF: the largest extinction and colour component and the
+  // largest magnitudes of their slopes (per unit of the scalar).
+  struct Extremes {
+    double tau = 0, dtau = 0, c = 0, dc = 0;
+  };
+  const Extremes& extremes() const { return m_extremes; }
+
  private:
   void integrateIn(const Interval& iv, double sf, double sb, double L, float out[4]) const {
     const double dF = sf - iv.s0, dB = sb - iv.s0;
@@ -83,6 +96,7 @@ class PreIntegrator {
   std::vector<int> m_bins;            // interval index at the start of each uniform bin
   std::vector<int> m_clean;           // see cleanInterval
   double m_lo = 0, m_invWidth = 0;
+  Extremes m_extremes;
 };
 
 }  // namespace tetvr::transfer
