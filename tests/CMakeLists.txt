@@ -6,7 +6,7 @@ set(TEST_DEFS TETVR_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
               TETVR_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 # The independent float64 reference integrator, for the tests only.
-add_library(tetvr_reference STATIC reference/reference_integrator.cpp)
+add_library(tetvr_reference STATIC reference/reference_integrator.cpp reference/cell_reference.cpp)
 target_include_directories(tetvr_reference PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tetvr_reference PUBLIC tetvr tetvr_fp)
 
