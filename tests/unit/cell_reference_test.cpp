@@ -255,6 +255,41 @@ TEST(CellReference, IntegrationMatchesFineMidpointSums) {
   }
 }
 
+// Curved cells with a field linear in x: the isoparametric field is then
+// s = g.p + c exactly, so along each run of intervals (curved faces, found
+// here) the colour is the linear-segment integral of the tetrahedral
+// reference's fine midpoint sums: this checks the inversion along the ray.
+TEST(CellReference, CurvedCellsReproduceALinearField) {
+  const TransferFunction tf = sceneTf(true);
+  for (UnstructuredGrid g : {curvedHexGrid(3, 0.12), wedgeLayer(3, 2, true), pyramidLayer(3, 1, true), hybridMesh(3, true)}) {
+    g = withLinearField(g);
+    const std::vector<RefCell> cells = refCellsFromGrid(g, "field");
+    const Camera cam = presetCamera("iso", gridBounds(g), false);
+    double worst = 0;
+    for (int y = 2; y < 24; y += 3)
+      for (int x = 2; x < 24; x += 3) {
+        const Ray ray = pixelRay(cam, 24, 24, x, y);
+        std::vector<RayInterval> all;
+        for (const RefCell& c : cells)
+          for (const RayInterval& iv : rayCellIntervals(c, ray)) all.push_back(iv);
+        std::sort(all.begin(), all.end(), [](auto& a, auto& b) { return a.t0 < b.t0; });
+        double C[3] = {0, 0, 0}, T = 1;
+        auto sAt = [&](double t) { return linearField(ray.origin + t * ray.dir); };
+        for (size_t k = 0; k < all.size();) {  // runs of abutting intervals
+          size_t e = k;
+          while (e + 1 < all.size() && std::fabs(all[e + 1].t0 - all[e].t1) < 1e-12) ++e;
+          integrateSegment(tf, sAt(all[k].t0), sAt(all[e].t1), all[e].t1 - all[k].t0, C, T, 200000);
+          k = e + 1;
+        }
+        const auto got = referenceRayCells(cells, nullptr, ray, tf);
+        for (int q = 0; q < 3; ++q) worst = std::max(worst, std::fabs(got[size_t(q)] - C[q]));
+        worst = std::max(worst, std::fabs(got[3] - (1 - T)));
+      }
+    std::printf("%s: max difference %.2e\n", g.source.c_str(), worst);
+    EXPECT_LT(worst, 2e-9) << g.source;
+  }
+}
+
 // (b) Cutting a curved hexahedron into 8 (and 64) carrying its own field
 // keeps the image: the children's trilinear maps are the parent's restricted.
 TEST(CellReference, SubdividedCurvedCellsKeepTheImage) {
