@@ -216,7 +216,9 @@ inline UnstructuredGrid hybridMesh(int n = 4, bool curved = true) {
 // every point array is interpolated the same way, so each child's trilinear
 // map and field are the parent's restricted (the image must not change).
 // Points on shared edges and faces are made once (keyed by their corners),
-// so the result is conforming. Other cells are kept; cell arrays are copied.
+// so a grid of hexahedra stays conforming. Other cells are kept as they are
+// (a hexahedron's face shared with one becomes a T-junction: the same
+// surface, but not conforming). Cell arrays are copied to the children.
 inline UnstructuredGrid subdivideHexes(const UnstructuredGrid& g) {
   UnstructuredGrid out;
   out.source = g.source + "_subdivided";

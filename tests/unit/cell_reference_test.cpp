@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <map>
 
 #include "cell_scenes.hpp"
 #include "reference/cell_reference.hpp"
@@ -405,6 +406,45 @@ TEST(CellReference, IntervalsTileTheRay) {
   std::printf("intervals: %zu, inversions %llu, fallbacks %llu, missed crossings %llu\n", checked, st.inversions,
               st.fallbacks, st.missedCrossings);
   EXPECT_EQ(st.missedCrossings, 0u);
+}
+
+// The scenes are conforming meshes of valid cells: every face (by its node
+// ids) belongs to one cell (boundary) or two (interior), the hexahedra's
+// quads shared with pyramids included; and along rays no two cells overlap.
+TEST(CellReference, ScenesAreConforming) {
+  static const std::vector<std::vector<int>> faces10 = {{0, 1, 3}, {1, 2, 3}, {2, 0, 3}, {0, 2, 1}},
+                                             faces11 = {{0, 2, 6, 4}, {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 3, 7, 6}, {0, 1, 3, 2}, {4, 5, 7, 6}},
+                                             faces12 = {{0, 4, 7, 3}, {1, 2, 6, 5}, {0, 1, 5, 4}, {3, 7, 6, 2}, {0, 3, 2, 1}, {4, 5, 6, 7}},
+                                             faces13 = {{0, 1, 2}, {3, 4, 5}, {0, 1, 4, 3}, {1, 2, 5, 4}, {2, 0, 3, 5}},
+                                             faces14 = {{0, 1, 2, 3}, {0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4}};
+  for (const UnstructuredGrid& g : {shearedHexGrid(3), voxelGrid(3), curvedHexGrid(3), wedgeLayer(3, 2, true),
+                                    pyramidLayer(3, 2, true), hybridMesh(4, true), subdivideHexes(curvedHexGrid(2))}) {
+    std::map<std::vector<int64_t>, int> count;
+    size_t shared = 0;
+    for (size_t c = 0; c < g.cellCount(); ++c) {
+      const int type = g.types[c];
+      const auto& fl = type == 10 ? faces10 : type == 11 ? faces11 : type == 12 ? faces12 : type == 13 ? faces13 : faces14;
+      for (const auto& f : fl) {
+        std::vector<int64_t> key;
+        for (int k : f) key.push_back(g.connectivity[size_t(g.offsets[c] + k)]);
+        std::sort(key.begin(), key.end());
+        if (++count[key] == 2) ++shared;
+      }
+    }
+    for (const auto& [key, n] : count) EXPECT_LE(n, 2) << g.source << ": a face in more than two cells";
+    EXPECT_GT(shared, g.cellCount()) << g.source << ": too few shared faces";
+    const std::vector<RefCell> cells = refCellsFromGrid(g, "field");
+    const Camera cam = presetCamera("iso", gridBounds(g), false);
+    for (int y = 1; y < 20; y += 2)
+      for (int x = 1; x < 20; x += 2) {
+        const Ray ray = pixelRay(cam, 20, 20, x, y);
+        std::vector<RayInterval> all;
+        for (const RefCell& c : cells)
+          for (const RayInterval& iv : rayCellIntervals(c, ray)) all.push_back(iv);
+        std::sort(all.begin(), all.end(), [](auto& a, auto& b) { return a.t0 < b.t0; });
+        for (size_t k = 1; k < all.size(); ++k) EXPECT_GE(all[k].t0, all[k - 1].t1 - 1e-12) << g.source << ": cells overlap";
+      }
+  }
 }
 
 // Every test scene renders visibly without the reference's safety nets (no
