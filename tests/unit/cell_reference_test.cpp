@@ -408,6 +408,58 @@ TEST(CellReference, IntervalsTileTheRay) {
   EXPECT_EQ(st.missedCrossings, 0u);
 }
 
+// A strongly twisted cell (its top face a saddle) that rays leave and
+// re-enter: every interval ends on the boundary, its midpoint is inside, the
+// gaps between are outside, and the length inside agrees with a fine
+// sampling of the inside test along the ray.
+TEST(CellReference, TwistedCellGivesSeveralIntervals) {
+  RefCell c;
+  c.type = 12;
+  c.x = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1.6}, {1, 0, 0.4}, {1, 1, 1.6}, {0, 1, 0.4}};
+  c.s = {0, 0, 0, 0, 0, 0, 0, 0};
+  resetCellReferenceStats();
+  int multiple = 0;
+  for (int k = 0; k < 30; ++k) {
+    // Odd rays run along the saddle's rising diagonal above its centre (two
+    // intervals), even ones come from all sides.
+    const double a = 0.42 * k, h = 0.75 + 0.5 * std::sin(0.7 * k);
+    Vec3 from(0.5 + 2 * std::cos(a), 0.5 + 2 * std::sin(a), h + 0.3 * std::cos(1.3 * k));
+    Vec3 to(0.5 + 0.3 * std::sin(0.9 * k), 0.5 + 0.3 * std::cos(1.1 * k), h);
+    if (k % 2) {
+      const Vec3 u = normalize(Vec3(1, 1, 0.05 * std::sin(1.0 * k))), v = Vec3(0.7071, -0.7071, 0);
+      to = Vec3(0.5, 0.5, 1.15 + 0.06 * (k % 5)) + (0.15 * std::sin(1.7 * k)) * v;
+      from = to - 2.0 * u;
+    }
+    const Ray ray{from, normalize(to - from)};
+    const std::vector<RayInterval> ivs = rayCellIntervals(c, ray);
+    multiple += ivs.size() > 1;
+    double inside = 0;
+    Vec3 xi;
+    for (size_t i = 0; i < ivs.size(); ++i) {
+      inside += ivs[i].t1 - ivs[i].t0;
+      EXPECT_TRUE(invertCellMap(c, ray.origin + (0.5 * (ivs[i].t0 + ivs[i].t1)) * ray.dir, xi));
+      if (i > 0) {
+        EXPECT_FALSE(invertCellMap(c, ray.origin + (0.5 * (ivs[i - 1].t1 + ivs[i].t0)) * ray.dir, xi));
+      }
+      for (double t : {ivs[i].t0, ivs[i].t1}) {
+        ASSERT_TRUE(invertCellMap(c, ray.origin + t * ray.dir, xi));
+        double edge = 1;
+        for (int q = 0; q < 3; ++q) edge = std::min({edge, std::fabs(xi[q]), std::fabs(1 - xi[q])});
+        EXPECT_LT(edge, 1e-9);
+      }
+    }
+    // Midpoint sampling of the inside test over the ray's span near the cell.
+    const int n = 800;
+    const double t0 = 0.5, t1 = 4.5, dt = (t1 - t0) / n;
+    double sampled = 0;
+    for (int i = 0; i < n; ++i) sampled += invertCellMap(c, ray.origin + (t0 + (i + 0.5) * dt) * ray.dir, xi) ? dt : 0;
+    EXPECT_NEAR(inside, sampled, 2 * dt * double(2 * ivs.size() + 1)) << "ray " << k;
+  }
+  std::printf("%d of 30 rays in several intervals\n", multiple);
+  EXPECT_GT(multiple, 3) << "too few rays crossed the saddle twice";
+  EXPECT_EQ(cellReferenceStats().missedCrossings, 0u);
+}
+
 // The scenes are conforming meshes of valid cells: every face (by its node
 // ids) belongs to one cell (boundary) or two (interior), the hexahedra's
 // quads shared with pyramids included; and along rays no two cells overlap.
