@@ -9,7 +9,7 @@
 namespace tetvr::test {
 namespace {
 
-std::atomic<unsigned long long> g_inversions{0}, g_fallbacks{0}, g_missed{0}, g_depthLimited{0};
+std::atomic<unsigned long long> g_inversions{0}, g_fallbacks{0}, g_missed{0}, g_depthLimited{0}, g_overlaps{0};
 
 // ---------------------------------------------------------------------------
 // Shape functions (VTK's, in VTK's node order) and their derivatives
@@ -135,11 +135,11 @@ CellBox cellBox(const RefCell& c) {
 // the Newton step (the error estimate) fell below 1e-13, or the residual to
 // rounding: xi then solves x(xi) = p to 1e-13 or better.
 bool newtonInvert(const RefCell& c, Vec3 p, Vec3& xi, double scale) {
-  Vec3 F = evaluateMap(c, xi, false).x - p;
+  MapAt m = evaluateMap(c, xi, false);  // the map and its Jacobian at xi
+  Vec3 F = m.x - p;
   double fn = length(F);
   for (int it = 0; it < 100; ++it) {
     if (fn <= 1e-16 * scale) return true;
-    const MapAt m = evaluateMap(c, xi, false);
     Vec3 step;
     if (!solve3(m.col, F, step)) return false;
     if (std::max({std::fabs(step.x), std::fabs(step.y), std::fabs(step.z)}) < 1e-13) {
@@ -148,14 +148,14 @@ bool newtonInvert(const RefCell& c, Vec3 p, Vec3& xi, double scale) {
     }
     double lam = 1;
     Vec3 xn;
-    Vec3 Fn;
+    MapAt mn;
     for (;;) {
       xn = xi - lam * step;
-      Fn = evaluateMap(c, xn, false).x - p;
-      if (length(Fn) < fn || lam < 1e-3) break;
+      mn = evaluateMap(c, xn, false);
+      if (length(mn.x - p) < fn || lam < 1e-3) break;
       lam *= 0.5;
     }
-    xi = xn, F = Fn, fn = length(Fn);
+    xi = xn, m = mn, F = mn.x - p, fn = length(F);
     if (!std::isfinite(fn) || std::max({std::fabs(xi.x), std::fabs(xi.y), std::fabs(xi.z)}) > 1e3) return false;
   }
   return fn <= 1e-12 * scale;
@@ -624,9 +624,20 @@ struct Hit {
 
 std::array<double, 4> compositeHits(std::vector<Hit>& hits, const std::vector<RefCell>& cells,
                                     const std::vector<double>* cellValues, const Ray& ray, const TransferFunction& tf) {
-  std::sort(hits.begin(), hits.end(), [](const Hit& a, const Hit& b) { return a.t0 < b.t0 || (a.t0 == b.t0 && a.t1 < b.t1); });
-  double C[3] = {0, 0, 0}, T = 1;
-  for (const Hit& h : hits) {
+  std::sort(hits.begin(), hits.end(), [](const Hit& a, const Hit& b) {
+    return a.t0 < b.t0 || (a.t0 == b.t0 && (a.t1 < b.t1 || (a.t1 == b.t1 && a.cell < b.cell)));
+  });
+  double C[3] = {0, 0, 0}, T = 1, covered = -1e300;
+  for (Hit h : hits) {
+    // What an earlier interval covers is counted once: cells of a
+    // conforming mesh overlap only where a ray lies in their shared face
+    // (both count it inside), or by rounding where they abut.
+    if (h.t0 < covered) {
+      if (covered - h.t0 > 1e-9 * (1 + std::fabs(covered))) ++g_overlaps;
+      h.t0 = covered;
+    }
+    if (!(h.t1 > h.t0)) continue;
+    covered = h.t1;
     if (cellValues) {
       // Constant in the cell: c (1 - exp(-tau L)) exactly.
       const double v = (*cellValues)[h.cell], a = 1 - std::exp(-tf.tau(v) * (h.t1 - h.t0));
@@ -763,8 +774,8 @@ std::vector<double> cellValuesFromGrid(const UnstructuredGrid& g, const std::str
 }
 
 CellReferenceStats cellReferenceStats() {
-  return {g_inversions.load(), g_fallbacks.load(), g_missed.load(), g_depthLimited.load()};
+  return {g_inversions.load(), g_fallbacks.load(), g_missed.load(), g_depthLimited.load(), g_overlaps.load()};
 }
-void resetCellReferenceStats() { g_inversions = 0, g_fallbacks = 0, g_missed = 0, g_depthLimited = 0; }
+void resetCellReferenceStats() { g_inversions = 0, g_fallbacks = 0, g_missed = 0, g_depthLimited = 0, g_overlaps = 0; }
 
 }  // namespace tetvr::test

@@ -15,8 +15,12 @@
 // bisected until the two halves agree with the whole to 1e-11 per interval
 // (share by length) in colour and alpha: a pixel is good to ~1e-9 before it
 // is stored as float (measured: 3e-12 against 200000-step midpoint sums).
-// A ray lying exactly in a face shared by two cells (measure zero) counts
-// in both: keep pixel centres off face planes.
+// Along a ray, a stretch that two cells both claim (a ray lying exactly in
+// their shared face; cells abutting by rounding) is counted once, for the
+// cell whose interval comes first (sorted by entry, exit, cell index): with
+// point data both sides agree there; with cell data the choice is arbitrary,
+// as it is on a ray lying in the mesh's outer faces. Tests of tie rules
+// should keep pixel centres off the outer faces.
 #pragma once
 #include <array>
 #include <string>
@@ -82,6 +86,7 @@ struct CellReferenceStats {
   unsigned long long fallbacks = 0;         // ... that needed the 27 starts
   unsigned long long missedCrossings = 0;   // inside changes that no face crossing explained (found by bisection)
   unsigned long long depthLimited = 0;      // adaptive pieces cut short at the depth limit
+  unsigned long long overlaps = 0;          // intervals of two cells overlapping along a ray by more than rounding
 };
 CellReferenceStats cellReferenceStats();
 void resetCellReferenceStats();

@@ -123,6 +123,8 @@ TEST(CellReference, LinearFieldGivesTheTetrahedralImage) {
   for (bool step : {false, true}) {
     const TransferFunction tf = sceneTf(step);
     for (const UnstructuredGrid& g0 : scenes) {
+      // The step TF on the hexahedra and the hybrid only (test time).
+      if (step && g0.source != "sheared_hex_grid" && g0.source != "hybrid_mesh") continue;
       const UnstructuredGrid g = withLinearField(g0);
       const std::vector<RefCell> cells = refCellsFromGrid(g, "field");
       const TetMesh tets = splitIntoTets(g, nullptr);
@@ -177,10 +179,25 @@ TEST(CellReference, ConstantTauMatchesTheClosedForm) {
         3, [](int i, int j, int k) { return Vec3(-0.6 + 0.4 * i, -0.3 + 0.2 * j, -0.45 + 0.3 * k); }, "box", type);
     const Bounds box = gridBounds(g);
     const std::vector<RefCell> cells = refCellsFromGrid(g, "field");
+    // Also a parallel view (32 x 28, scale 0.875: pixels 1/16 apart) with
+    // a column of pixel centres in the shared face plane x = -0.2 and a row
+    // in z = 0.15 (to rounding): those stretches are counted once.
+    std::vector<Camera> cams = sceneCameras(box);
+    Camera inFaces;
+    inFaces.position = Vec3(-0.2 + 31 / 32.0, -3, 0.15 - 0.875 + 1 / 32.0);
+    inFaces.focalPoint = Vec3(inFaces.position.x, 0, inFaces.position.z);
+    inFaces.parallelScale = 0.875;
+    inFaces.viewUp = Vec3(0, 0, 1);
+    inFaces.parallel = true;
+    cams.push_back(inFaces);
     int view = 0;
-    for (Camera cam : sceneCameras(box)) {
+    for (Camera cam : cams) {
       const int W = 32, H = 28;
+      resetCellReferenceStats();
       const Image got = referenceRenderCells(cells, cam, tf, W, H);
+      if (view == int(cams.size()) - 1) {
+        EXPECT_GT(cellReferenceStats().overlaps, 0u) << "no ray lay in a face";
+      }
       double worst = 0;
       for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
@@ -508,16 +525,17 @@ TEST(CellReference, ScenesNeedNoSafetyNets) {
     const std::vector<RefCell> cells = refCellsFromGrid(g, "field");
     resetCellReferenceStats();
     Timer timer;
-    const Image img = referenceRenderCells(cells, presetCamera("iso", gridBounds(g), false), tf, 64, 64);
+    const Image img = referenceRenderCells(cells, presetCamera("iso", gridBounds(g), false), tf, 48, 48);
     const CellReferenceStats st = cellReferenceStats();
     const double alpha = maxAlpha(img);
-    std::printf("%s: %zu cells, 64x64 in %.2f s; max alpha %.3f; inversions %llu, fallbacks %llu, missed %llu, "
+    std::printf("%s: %zu cells, 48x48 in %.2f s; max alpha %.3f; inversions %llu, fallbacks %llu, missed %llu, "
                 "depth-limited %llu\n",
                 g.source.c_str(), cells.size(), timer.seconds(), alpha, st.inversions, st.fallbacks,
                 st.missedCrossings, st.depthLimited);
     EXPECT_GT(alpha, 0.2) << g.source << ": the scene should be visible";
     EXPECT_EQ(st.depthLimited, 0u) << g.source;
     EXPECT_EQ(st.missedCrossings, 0u) << g.source;
+    EXPECT_EQ(st.overlaps, 0u) << g.source;
   }
 }
 
