@@ -21,8 +21,6 @@
 // effect on colour and opacity is below 1e-7 (docs/rendering_model.md).
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 #include "mesh/cell_map.hpp"
 #include "render/native_cell.hpp"
@@ -33,13 +31,6 @@ namespace {
 using transfer::PreIntegrator;
 
 constexpr double kColourTolerance = 1e-7;
-struct DebugCounts {
-  long segs = 0, pieces = 0, linear = 0, gl = 0, newton = 0, affine = 0;
-  ~DebugCounts() {
-    if (getenv("TETVR_NATIVE_DEBUG"))
-      fprintf(stderr, "segs %ld pieces %ld linear %ld gl %ld newton %ld affine %ld\n", segs, pieces, linear, gl, newton, affine);
-  }
-} g_dbg;
 
 // A polynomial c0 + c1 w + ... + c4 w^4 on w in [0, 1].
 struct Poly {
@@ -137,7 +128,6 @@ void model(const NativeField& cell, const Ray& ray, double u0, double u1, const 
       double p[3];
       ray.point(u0 + w * (u1 - u0), p);
       double guess[3] = {r[k][0], r[k][1], r[k][2]};
-      ++g_dbg.newton;
       if (!mesh::invertMap(cell.map, p, r[k])) std::copy(guess, guess + 3, r[k]);
     }
   }
@@ -149,7 +139,6 @@ void model(const NativeField& cell, const Ray& ray, double u0, double u1, const 
     return;
   }
   out.p[out.n++] = {u0, u1, p};
-  ++g_dbg.pieces;
 }
 
 // The roots of p(w) = b in [0, 1] (step 2), appended in increasing order.
@@ -214,7 +203,6 @@ struct Cut {
   // differs from the three-node rule by at most tol (an estimate of the
   // three-node rule's error, far above the five-node rule's); else halved.
   void adapt(double a, double b, double tol, int level, double C[3]) const {
-    ++g_dbg.gl;
     double g5[3] = {0, 0, 0}, g3[3] = {0, 0, 0};
     for (int k = 0; k < 5; ++k) add(a + (b - a) * kNode[k], kWeight[k] * (b - a), g5);
     for (int k = 0; k < 3; ++k) add(a + (b - a) * kNode3[k], kWeight3[k] * (b - a), g3);
@@ -243,7 +231,6 @@ void integratePiece(const PreIntegrator& pre, const Piece& pc, double L, double 
   const Poly& p = pc.p;
   const double len = L * (pc.u1 - pc.u0);
   if (p.nonlinear() <= tolS) {  // linear within the tolerance: the closed form
-    ++g_dbg.linear;
     float out[4];
     pre.integrate(p(0), p(1), len, out);
     const double c[3] = {out[0], out[1], out[2]};
@@ -271,7 +258,7 @@ void integratePiece(const PreIntegrator& pre, const Piece& pc, double L, double 
     const double D = cut.depth(wb), alpha = -std::expm1(-D);
     double c[3];
     if (cut.iv->dt == 0 && cut.iv->dc[0] == 0 && cut.iv->dc[1] == 0 && cut.iv->dc[2] == 0) {
-      for (int k = 0; k < 3; ++k) c[k] = cut.iv->c[k] * alpha;  // constant colour and extinction
+      for (int j = 0; j < 3; ++j) c[j] = cut.iv->c[j] * alpha;  // constant colour and extinction
     } else {
       cut.adapt(wa, wb, kColourTolerance, 0, c);
     }
@@ -297,8 +284,6 @@ void integrateNative(const PreIntegrator& pre, const NativeField& cell, const Na
   const double tolS = K > 0 ? kColourTolerance / K : 1e300;
   const Ray ray{A, B, parallel, s.dIn, s.dOut};
   Pieces pieces;
-  ++g_dbg.segs;
-  g_dbg.affine += cell.affine;
   model(cell, ray, 0.0, 1.0, s.rIn, s.rOut, tolS, 0, pieces);
   double C[3] = {0, 0, 0}, T = 1;
   for (int i = 0; i < pieces.n; ++i) integratePiece(pre, pieces.p[i], L, tolS, cell.interval, C, T);

@@ -33,7 +33,8 @@ struct Face {
 };
 
 struct Crossing {
-  double d;
+  double d;    // depth (the integral's), exact in eye space
+  double key;  // the depth the segment store merges by: a triangle's is its screen-space plane's, as a tetrahedron's
   double r[3];
 };
 
@@ -252,6 +253,22 @@ void rayPoint(double A, double B, double d, bool parallel, double p[3]) {
   p[2] = d;
 }
 
+// Where the ray of pixel (A, B) meets triangle fc's plane in eye space (its
+// vertices in id order: the same operations from both cells sharing it).
+double trianglePlaneDepth(const Cell& c, const Face& fc, double A, double B, bool parallel) {
+  const double* E0 = c.eye[fc.vert[0]];
+  const double* E1 = c.eye[fc.vert[1]];
+  const double* E2 = c.eye[fc.vert[2]];
+  double u[3], w[3];
+  for (int a = 0; a < 3; ++a) u[a] = E1[a] - E0[a], w[a] = E2[a] - E0[a];
+  const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+  // Points of the ray: (A, B, d) or (A d, B d, d).
+  const double o[3] = {parallel ? A : 0.0, parallel ? B : 0.0, 0.0};
+  const double dir[3] = {parallel ? 0.0 : A, parallel ? 0.0 : B, 1.0};
+  const double den = n[0] * dir[0] + n[1] * dir[1] + n[2] * dir[2];
+  return (n[0] * (E0[0] - o[0]) + n[1] * (E0[1] - o[1]) + n[2] * (E0[2] - o[2])) / den;
+}
+
 // Reference coordinates of eye point p on triangle fc: barycentric in the
 // plane (from the largest projection of its normal), then Newton's method on
 // the cell's map (exact already for a wedge's triangles).
@@ -285,7 +302,7 @@ void emitCrossings(const FrameContext& f, const Cell& c, Crossing* x, int n, int
   const bool parallel = f.view->parallel();
   const double ray = parallel ? 1.0 : std::sqrt((1.0 + A * A) + B * B);
   for (int i = 0; i + 1 < n; i += 2) {
-    const float zin = float(x[i].d), zout = float(x[i + 1].d);
+    const float zin = float(x[i].key), zout = float(x[i + 1].key);
     if (!(zin < zout)) continue;  // no length: no segment
     NativeSegment s;
     s.dIn = x[i].d, s.dOut = x[i + 1].d;
@@ -358,10 +375,14 @@ void scanUnclipped(const FrameContext& f, const Cell& c, const Footprint& fp, co
               const Face& fc = c.faces[i];
               if (fc.n == 3) {
                 if (!w[i]) continue;
-                // Exactly a tetrahedron's face: the span kernel's depth.
+                // The depth it merges by is exactly a tetrahedron's face's
+                // (the span kernel's, from the snapped screen positions); the
+                // integral takes the plane's in eye space.
                 const double h = fc.plane.rowH(y) + fc.plane.hgx * fc.plane.dx(x);
                 Crossing& q = cr[nc++];
-                q.d = parallel ? h : 1.0 / h;
+                q.key = parallel ? h : 1.0 / h;
+                q.d = trianglePlaneDepth(c, fc, A, B, parallel);
+                if (!std::isfinite(q.d)) q.d = q.key;
                 double p[3];
                 rayPoint(A, B, q.d, parallel, p);
                 triangleRef(c, fc, p, q.r);
@@ -374,12 +395,12 @@ void scanUnclipped(const FrameContext& f, const Cell& c, const Footprint& fp, co
                 if (!roots) continue;
                 const int best = roots == 2 && outside(u[1], v[1]) < outside(u[0], v[0]) ? 1 : 0;
                 Crossing& q = cr[nc++];
-                q.d = d[best];
+                q.d = q.key = d[best];
                 patchRef(fc, u[best], v[best], q.r);
               } else if (roots == 2 && outside(u[0], v[0]) == 0 && outside(u[1], v[1]) == 0) {
                 for (int r = 0; r < 2; ++r) {  // a fold: in and out through the same patch
                   Crossing& q = cr[nc++];
-                  q.d = d[r];
+                  q.d = q.key = d[r];
                   patchRef(fc, u[r], v[r], q.r);
                 }
               }
@@ -466,7 +487,7 @@ void scanClipped(const FrameContext& f, const Cell& c, const RowBands& rows, std
           }
           if (!inside || !(d > nearD)) continue;
           Crossing& q = cr[nc++];
-          q.d = d;
+          q.d = q.key = d;
           triangleRef(c, fc, p, q.r);
           continue;
         }
@@ -475,14 +496,14 @@ void scanClipped(const FrameContext& f, const Cell& c, const RowBands& rows, std
         for (int r = 0; r < roots; ++r) {
           if (outside(u[r], v[r]) > 0 || !(d[r] > nearD)) continue;
           Crossing& q = cr[nc++];
-          q.d = d[r];
+          q.d = q.key = d[r];
           patchRef(fc, u[r], v[r], q.r);
         }
       }
       Crossing* first = cr + 1;
       int count = nc - 1;
       if (count % 2) {  // the ray starts inside the cell: at the near plane
-        cr[0].d = nearD;
+        cr[0].d = cr[0].key = nearD;
         double p[3];
         rayPoint(A, B, nearD, parallel, p);
         cr[0].r[0] = cr[0].r[1] = c.field.shape == int(mesh::CellShape::Prism) ? 1.0 / 3 : 0.5;
