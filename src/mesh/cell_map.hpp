@@ -79,9 +79,10 @@ inline bool insideReference(CellShape k, const double r[3], double tol) {
   return k == CellShape::Prism ? r[0] + r[1] <= 1 + tol : r[0] <= 1 + tol && r[1] <= 1 + tol;
 }
 
-// Newton's method for x(r) = p from the guess in r. True when it converged
-// (|step| below 1e-12 in reference units within 30 iterations).
-inline bool invertMap(const double a[8][3], const double p[3], double r[3]) {
+// Newton's method for x(r) = p from the guess in r. True when it converged:
+// a step below `tol` in reference units (the point is then within about
+// tol^2 times the map's curvature), within 30 iterations.
+inline bool invertMap(const double a[8][3], const double p[3], double r[3], double tol = 1e-12) {
   for (int it = 0; it < 30; ++it) {
     double x[3], J[3][3];
     evalMap(a, r, x, J);
@@ -99,11 +100,12 @@ inline bool invertMap(const double a[8][3], const double p[3], double r[3]) {
     double step = 0;
     for (int j = 0; j < 3; ++j) {
       // Damped: the reference cell has unit size, a larger step overshoots.
-      const double s = std::fmax(-0.5, std::fmin(0.5, dr[j]));
+      const double s = dr[j] < -0.5 ? -0.5 : dr[j] > 0.5 ? 0.5 : dr[j];
       r[j] += s;
-      step = std::fmax(step, std::fabs(dr[j]));
+      const double a = std::fabs(dr[j]);
+      step = a > step ? a : step;
     }
-    if (step < 1e-12) return true;
+    if (step < tol) return true;
   }
   return false;
 }

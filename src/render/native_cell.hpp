@@ -44,6 +44,13 @@ struct NativeField {
   double map[8][3];
   double field[8];
   bool affine;       // the map is affine: reference coordinates are linear along a ray
+  // How far reference coordinates stray from linear along a segment: at most
+  // bend |dr|^2 in reference units for a segment of reference extent |dr|
+  // (|J^-1| times the map's non-linear coefficients, a quarter for the
+  // midpoint); and a bound on the field's change per unit of reference
+  // coordinates.
+  double bend, gradient;
+  double inverse;    // a bound on |J^-1| (reference units per world unit)
   bool constant;     // cell data
   int shape;         // mesh::CellShape
   int interval;      // the TF interval holding every value of the cell (PreIntegrator::commonInterval), or -1

@@ -106,10 +106,15 @@ void model(const NativeField& cell, const Ray& ray, double u0, double u1, const 
   double r[5][3], v[5];
   for (int a = 0; a < 3; ++a) r[0][a] = r0[a], r[4][a] = r1[a];
   // Curved cells: the guesses from the cubic (Hermite) through the ends
-  // and their tangents, then Newton's method.
+  // and their tangents, then Newton's method; unless the reference
+  // coordinates stay linear within what the field's tolerance allows.
+  double extent = 0;
+  for (int a = 0; a < 3; ++a) extent = std::max(extent, std::fabs(r1[a] - r0[a]));
+  const bool linear = cell.affine || cell.bend * extent * extent * cell.gradient <= 0.25 * tolS;
+  const double tolR = std::min(1e-4, std::max(1e-12, std::sqrt(0.1 * tolS / std::max(cell.gradient, 1e-300))));
   double t0[3], t1[3];
   bool hermite = false;
-  if (!cell.affine) {
+  if (!linear) {
     double p0[3], p1[3], dp[3];
     ray.point(u0, p0);
     ray.point(u1, p1);
@@ -119,21 +124,34 @@ void model(const NativeField& cell, const Ray& ray, double u0, double u1, const 
   for (int k = 1; k < 4; ++k) {
     const double w = k / 4.0;
     for (int a = 0; a < 3; ++a) r[k][a] = r0[a] + w * (r1[a] - r0[a]);
-    if (!cell.affine) {
-      if (hermite) {
-        const double w2 = w * w, w3 = w2 * w;
-        const double h00 = 2 * w3 - 3 * w2 + 1, h10 = w3 - 2 * w2 + w, h01 = -2 * w3 + 3 * w2, h11 = w3 - w2;
-        for (int a = 0; a < 3; ++a) r[k][a] = h00 * r0[a] + h10 * t0[a] + h01 * r1[a] + h11 * t1[a];
+    if (hermite) {
+      const double w2 = w * w, w3 = w2 * w;
+      const double h00 = 2 * w3 - 3 * w2 + 1, h10 = w3 - 2 * w2 + w, h01 = -2 * w3 + 3 * w2, h11 = w3 - w2;
+      for (int a = 0; a < 3; ++a) r[k][a] = h00 * r0[a] + h10 * t0[a] + h01 * r1[a] + h11 * t1[a];
+    }
+  }
+  if (!linear) {
+    // The cubic's error, from the map's residual at the midpoint (through
+    // |J^-1|): within the tolerance, the cubic's points stand; else Newton's
+    // method from them.
+    double p[3], x[3], J[3][3];
+    ray.point(0.5 * (u0 + u1), p);
+    mesh::evalMap(cell.map, r[2], x, J);
+    double res = 0;
+    for (int a = 0; a < 3; ++a) res = std::max(res, std::fabs(x[a] - p[a]));
+    if (!hermite || cell.inverse * res * cell.gradient > 0.25 * tolS) {
+      for (int k = 1; k < 4; ++k) {
+        ray.point(u0 + (k / 4.0) * (u1 - u0), p);
+        double guess[3] = {r[k][0], r[k][1], r[k][2]};
+        // (As accurate as the field's tolerance needs: a step below tolR
+        // leaves an error of order tolR^2.)
+        if (!mesh::invertMap(cell.map, p, r[k], tolR)) std::copy(guess, guess + 3, r[k]);
       }
-      double p[3];
-      ray.point(u0 + w * (u1 - u0), p);
-      double guess[3] = {r[k][0], r[k][1], r[k][2]};
-      if (!mesh::invertMap(cell.map, p, r[k])) std::copy(guess, guess + 3, r[k]);
     }
   }
   for (int k = 0; k < 5; ++k) v[k] = fieldAt(cell, r[k]);
   const Poly p = quartic(v);
-  if (!cell.affine && depth < 4 && 0.25 * std::fabs(p.c[4]) > tolS) {
+  if (!linear && depth < 4 && 0.25 * std::fabs(p.c[4]) > tolS) {
     model(cell, ray, u0, 0.5 * (u0 + u1), r[0], r[2], tolS, depth + 1, out);
     model(cell, ray, 0.5 * (u0 + u1), u1, r[2], r[4], tolS, depth + 1, out);
     return;
@@ -142,7 +160,7 @@ void model(const NativeField& cell, const Ray& ray, double u0, double u1, const 
 }
 
 // The roots of p(w) = b in [0, 1] (step 2), appended in increasing order.
-void crossings(const Poly& p, double b, std::vector<double>& roots) {
+void crossings(const Poly& p, double b, double* roots, int& n, int cap) {
   constexpr int kN = 16;
   const double margin = p.curvature() / (8.0 * kN * kN);
   double w0 = 0, f0 = p(0) - b;
@@ -157,7 +175,7 @@ void crossings(const Poly& p, double b, std::vector<double>& roots) {
   for (int i = 1; i <= kN; ++i) {
     const double w1 = double(i) / kN, f1 = p(w1) - b;
     if ((f0 > 0) != (f1 > 0)) {
-      roots.push_back(bisect(w0, w1, f0));
+      if (n < cap) roots[n++] = bisect(w0, w1, f0);
     } else if (std::fabs(f0) <= margin || std::fabs(f1) <= margin) {
       // No sign change, but an extremum between the samples may reach b.
       const double g0 = p.slope(w0), g1 = p.slope(w1);
@@ -169,9 +187,9 @@ void crossings(const Poly& p, double b, std::vector<double>& roots) {
           else hi = mid;
         }
         const double we = 0.5 * (lo + hi), fe = p(we) - b;
-        if ((fe > 0) != (f0 > 0)) {
-          roots.push_back(bisect(w0, we, f0));
-          roots.push_back(bisect(we, w1, fe));
+        if ((fe > 0) != (f0 > 0) && n + 1 < cap) {
+          roots[n++] = bisect(w0, we, f0);
+          roots[n++] = bisect(we, w1, fe);
         }
       }
     }
@@ -179,7 +197,8 @@ void crossings(const Poly& p, double b, std::vector<double>& roots) {
   }
 }
 
-// Gauss-Legendre on [0, 1], three nodes (the error estimate) and five.
+// Gauss-Legendre on [0, 1], two, three and five nodes.
+constexpr double kNode2[2] = {0.211324865405187, 0.788675134594813};
 constexpr double kNode3[3] = {0.112701665379258, 0.5, 0.887298334620742};
 constexpr double kWeight3[3] = {0.277777777777778, 0.444444444444444, 0.277777777777778};
 constexpr double kNode[5] = {0.046910077030668, 0.230765344947158, 0.5, 0.769234655052842, 0.953089922969332};
@@ -203,9 +222,20 @@ struct Cut {
   // differs from the three-node rule by at most tol (an estimate of the
   // three-node rule's error, far above the five-node rule's); else halved.
   void adapt(double a, double b, double tol, int level, double C[3]) const {
-    double g5[3] = {0, 0, 0}, g3[3] = {0, 0, 0};
-    for (int k = 0; k < 5; ++k) add(a + (b - a) * kNode[k], kWeight[k] * (b - a), g5);
+    // Three nodes where they differ from two by at most tol / 10 (the
+    // difference estimates the two-node rule's error, far above the
+    // three-node rule's); else five against three.
+    double g3[3] = {0, 0, 0}, g2[3] = {0, 0, 0};
     for (int k = 0; k < 3; ++k) add(a + (b - a) * kNode3[k], kWeight3[k] * (b - a), g3);
+    for (int k = 0; k < 2; ++k) add(a + (b - a) * kNode2[k], 0.5 * (b - a), g2);
+    double err3 = 0;
+    for (int c = 0; c < 3; ++c) err3 = std::max(err3, std::fabs(g3[c] - g2[c]));
+    if (err3 <= 0.1 * tol) {
+      for (int c = 0; c < 3; ++c) C[c] = g3[c];
+      return;
+    }
+    double g5[3] = {0, 0, 0};
+    for (int k = 0; k < 5; ++k) add(a + (b - a) * kNode[k], kWeight[k] * (b - a), g5);
     double err = 0;
     for (int c = 0; c < 3; ++c) err = std::max(err, std::fabs(g5[c] - g3[c]));
     if (err <= tol || level >= 12) {
@@ -237,7 +267,8 @@ void integratePiece(const PreIntegrator& pre, const Piece& pc, double L, double 
     composite(C, T, c, out[3]);
     return;
   }
-  std::vector<double> cuts{0.0};
+  double cuts[66] = {0.0};
+  int ncuts = 1;
   if (interval < 0) {
     // The control points within the polynomial's range (its samples, and
     // its second derivative for what lies between them).
@@ -246,11 +277,11 @@ void integratePiece(const PreIntegrator& pre, const Piece& pc, double L, double 
     const double margin = p.curvature() / (8.0 * 16 * 16);
     const auto& b = pre.breaks();
     for (auto it = std::lower_bound(b.begin(), b.end(), lo - margin); it != b.end() && *it <= hi + margin; ++it)
-      crossings(p, *it, cuts);
+      crossings(p, *it, cuts, ncuts, 64);
   }
-  cuts.push_back(1.0);
-  std::sort(cuts.begin(), cuts.end());
-  for (size_t i = 0; i + 1 < cuts.size(); ++i) {
+  cuts[ncuts++] = 1.0;
+  std::sort(cuts, cuts + ncuts);
+  for (int i = 0; i + 1 < ncuts; ++i) {
     const double wa = cuts[i], wb = cuts[i + 1];
     if (!(wb > wa)) continue;
     const int k = interval >= 0 ? interval : pre.intervalIndex(p(0.5 * (wa + wb)));

@@ -93,6 +93,29 @@ void setUp(const FrameContext& f, const uint32_t slot[8], int vtkType, const flo
     for (int k = 4; k < 8; ++k) nonlinear = std::max(nonlinear, std::fabs(c.field.map[k][a]));
   }
   c.field.affine = nonlinear <= 1e-6 * linear;
+  {
+    // |J^-1| at the centre, bounded by the product of the two longest
+    // columns over |det J| (the adjugate's entries), times the non-linear
+    // coefficients' sum; the field's gradient by its coefficients' sum.
+    const double centre[3] = {shape == mesh::CellShape::Prism ? 1.0 / 3 : 0.5, shape == mesh::CellShape::Prism ? 1.0 / 3 : 0.5, 0.5};
+    double px[3], J[3][3];
+    mesh::evalMap(c.field.map, centre, px, J);
+    double col[3];
+    for (int j = 0; j < 3; ++j) col[j] = std::sqrt(J[0][j] * J[0][j] + J[1][j] * J[1][j] + J[2][j] * J[2][j]);
+    std::sort(col, col + 3);
+    const double det = std::fabs(mesh::det3(J));
+    double nl = 0;
+    for (int a = 0; a < 3; ++a) {
+      double sum = 0;
+      for (int k = 4; k < 8; ++k) sum += std::fabs(c.field.map[k][a]);
+      nl = std::max(nl, sum);
+    }
+    c.field.inverse = det > 0 ? 3 * col[1] * col[2] / det : 1e300;
+    c.field.bend = 0.25 * c.field.inverse * nl;
+    double g = 0;
+    for (int k = 1; k < 8; ++k) g += std::fabs(c.field.field[k]);
+    c.field.gradient = g;
+  }
   const double(*corner)[3] = mesh::cornersOf(shape);
 
   auto edgeOf = [&](int p, int q, int& sign) {
@@ -163,27 +186,23 @@ bool mayFold(const FrameContext& f, const Cell& c, const Face& fc, int x0, int x
     cc[a] = E[3][a] - E[0][a];
     e[a] = (E[0][a] - E[1][a]) + (E[2][a] - E[3][a]);
   }
-  auto triple = [](const double* u, const double* v, const double* r) {
-    return u[0] * (v[1] * r[2] - v[2] * r[1]) - u[1] * (v[0] * r[2] - v[2] * r[0]) + u[2] * (v[0] * r[1] - v[1] * r[0]);
-  };
   double scale = 0;
   for (int a = 0; a < 3; ++a) scale = std::max({scale, std::fabs(b[a]), std::fabs(cc[a])});
   const double tiny = 1e-12 * scale * scale;
+  // The rays' directions (A, B, 1) over the box: A in [a0, a1], B in [b0, b1].
+  const bool par = f.view->parallel();
+  const double a0 = par ? 0 : f.view->rayA(double(x0)), a1 = par ? 0 : f.view->rayA(double(x1));
+  const double b0 = par ? 0 : f.view->rayB(double(y1)), b1 = par ? 0 : f.view->rayB(double(y0));
   int pos = 0, neg = 0;
-  const int rays = f.view->parallel() ? 1 : 4;
-  for (int k = 0; k < rays; ++k) {
-    double r[3] = {0, 0, 1};
-    if (!f.view->parallel()) {
-      r[0] = f.view->rayA(double(k & 1 ? x1 : x0));
-      r[1] = f.view->rayB(double(k & 2 ? y1 : y0));
-    }
-    for (int q = 0; q < 4; ++q) {
-      double du[3], dv[3];
-      for (int a = 0; a < 3; ++a) du[a] = b[a] + e[a] * double(q >> 1), dv[a] = cc[a] + e[a] * double(q & 1);
-      const double d = triple(du, dv, r);
-      pos += d > tiny;
-      neg += d < -tiny;
-    }
+  for (int q = 0; q < 4; ++q) {
+    double du[3], dv[3];
+    for (int a = 0; a < 3; ++a) du[a] = b[a] + e[a] * double(q >> 1), dv[a] = cc[a] + e[a] * double(q & 1);
+    // det[du, dv, r] = (du x dv) . r, linear in r: its range over the box.
+    const double n[3] = {du[1] * dv[2] - du[2] * dv[1], du[2] * dv[0] - du[0] * dv[2], du[0] * dv[1] - du[1] * dv[0]};
+    const double lo = n[2] + std::min(n[0] * a0, n[0] * a1) + std::min(n[1] * b0, n[1] * b1);
+    const double hi = n[2] + std::max(n[0] * a0, n[0] * a1) + std::max(n[1] * b0, n[1] * b1);
+    pos += hi > tiny;
+    neg += lo < -tiny;
   }
   return pos && neg;
 }
@@ -325,6 +344,9 @@ void scanUnclipped(const FrameContext& f, const Cell& c, const Footprint& fp, co
   bool fold[6];
   for (int i = 0; i < c.nf; ++i) anyFold |= fold[i] = c.faces[i].n == 4 && mayFold(f, c, c.faces[i], x0, x1, y0, y1);
   const int ne = c.ne;
+  // int64 is exact while the cell's screen box stays below 2^13 pixels (as for tetrahedra).
+  constexpr int64_t lim = int64_t(1) << (13 + view::kFixedShift);
+  const bool small = fp.maxX - fp.minX <= lim && fp.maxY - fp.minY <= lim;
   int bandEnd = rows.bandEnd(rows.next(y0));
   for (int y = rows.next(y0); y <= y1; ++y) {
     if (y > bandEnd) {
@@ -333,6 +355,7 @@ void scanUnclipped(const FrameContext& f, const Cell& c, const Footprint& fp, co
       bandEnd = rows.bandEnd(y);
     }
     const I128 py = I128(y) * kOne, px0 = I128(x0) * kOne;
+    const int64_t py64 = int64_t(y) * kOne, px064 = int64_t(x0) * kOne;
     // Each straddling edge adds +1 (upward, pixel centre to its left) or -1
     // (downward, to its right) to its faces' winding, for k < brk.
     int val[12], brk[12];
@@ -340,15 +363,21 @@ void scanUnclipped(const FrameContext& f, const Cell& c, const Footprint& fp, co
     int events[12], m = 0;
     for (int e = 0; e < ne; ++e) {
       const Edge& ed = c.edges[e];
-      const I128 Ya = c.proj[ed.a]->Y, Yb = c.proj[ed.b]->Y;
-      val[e] = (Ya <= py && py < Yb) ? 1 : (Yb <= py && py < Ya) ? -1 : 0;
+      const int64_t Ya = c.proj[ed.a]->Y, Yb = c.proj[ed.b]->Y;
+      val[e] = (Ya <= py64 && py64 < Yb) ? 1 : (Yb <= py64 && py64 < Ya) ? -1 : 0;
       if (!val[e]) continue;
-      const I128 cst = ed.dx * (py - Ya) - ed.dy * (px0 - I128(c.proj[ed.a]->X)) + ed.tie;  // bit at x0 + k: cst + k sx > 0
-      const I128 sx = -ed.dy * kOne;
-      I128 b;
-      if (val[e] > 0) b = cst > 0 ? ceilDiv<I128>(cst, -sx) : I128(0);  // left while the bit holds
-      else b = cst > 0 ? I128(0) : floorDiv<I128>(-cst, sx) + 1;        // right until it flips
-      brk[e] = int(std::min<I128>(b, n));
+      // The bit at x0 + k is cst + k sx > 0; left of an upward edge while
+      // it holds, right of a downward one until it flips.
+      if (small) {
+        const int64_t dx = int64_t(ed.dx), dy = int64_t(ed.dy);
+        const int64_t cst = dx * (py64 - Ya) - dy * (px064 - c.proj[ed.a]->X) + ed.tie, sx = -dy * kOne;
+        const int64_t b = val[e] > 0 ? (cst > 0 ? ceilDiv<int64_t>(cst, -sx) : 0) : (cst > 0 ? 0 : floorDiv<int64_t>(-cst, sx) + 1);
+        brk[e] = int(std::min<int64_t>(b, n));
+      } else {
+        const I128 cst = ed.dx * (py - I128(Ya)) - ed.dy * (px0 - I128(c.proj[ed.a]->X)) + ed.tie, sx = -ed.dy * kOne;
+        const I128 b = val[e] > 0 ? (cst > 0 ? ceilDiv<I128>(cst, -sx) : I128(0)) : (cst > 0 ? I128(0) : floorDiv<I128>(-cst, sx) + 1);
+        brk[e] = int(std::min<I128>(b, n));
+      }
       if (brk[e] > 0) {
         events[m++] = e;
       }
