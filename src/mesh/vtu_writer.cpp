@@ -74,11 +74,20 @@ void writeVtu(const std::string& path, const TetMesh& mesh, bool compress) {
     pts[3 * i + 2] = mesh.nodes[i].z;
     sc[i] = mesh.nodes[i].s;
   }
-  std::vector<int64_t> conn(nc * 4), offs(nc);
+  std::vector<int64_t> conn, offs(nc);
   std::vector<uint8_t> types(nc, 10);
+  conn.reserve(nc * 4);
   for (size_t c = 0; c < nc; ++c) {
-    for (int k = 0; k < 4; ++k) conn[4 * c + size_t(k)] = mesh.cells[c].v[k];
-    offs[c] = int64_t(4 * (c + 1));
+    // Native cells in VTK's node order: a voxel (stored in hexahedron
+    // order) as the hexahedron it is, a wedge or pyramid from its slots.
+    uint32_t v[8];
+    const int n = mesh.cellNodes(c, v);
+    const int type = mesh.isTet(c) ? 10 : mesh.cellTypes[c] == 11 ? 12 : mesh.cellTypes[c];
+    static constexpr int kWedge[6] = {0, 1, 2, 4, 5, 6};
+    if (type == 13) for (int k : kWedge) conn.push_back(v[k]);
+    else for (int k = 0; k < (type == 14 ? 5 : n); ++k) conn.push_back(v[k]);
+    types[c] = uint8_t(type);
+    offs[c] = int64_t(conn.size());
   }
   const std::string name = mesh.field.empty() ? "scalar" : mesh.field;
   VtuWriter w;

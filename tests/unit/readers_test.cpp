@@ -50,19 +50,19 @@ TEST(Readers, LegacyAsciiWithMixedCells) {
   EXPECT_EQ(g.pointData[1].components, 3);
   ASSERT_EQ(g.cellData.size(), 1u);
   TetrahedralizeReport rep;
-  auto m = tetrahedralize(g, {"vel", false}, &rep);
+  auto m = tetrahedralize(g, {"vel", false, false, true}, &rep);  // --split-cells
   EXPECT_TRUE(rep.fieldIsMagnitude);
   EXPECT_FLOAT_EQ(m.nodes[4].s, 5.0f);  // |(3, 4, 0)|
   EXPECT_EQ(rep.lowerDimensional, 1u);  // the triangle
   EXPECT_EQ(rep.tets, 1u + 6u);         // the tet and the hex's six
-  auto c = tetrahedralize(g, {"pressure", false, true}, &rep);  // --cell-to-point
+  auto c = tetrahedralize(g, {"pressure", false, true, true}, &rep);  // --cell-to-point
   EXPECT_TRUE(rep.fieldFromCells);
   EXPECT_TRUE(rep.cellToPoint);
   EXPECT_TRUE(c.cellScalars.empty());
   EXPECT_FLOAT_EQ(c.nodes[0].s, 2.0f);  // point 0 is in the tet (1.5) and the hex (2.5)
   EXPECT_FLOAT_EQ(c.nodes[8].s, 3.5f);  // only in the triangle
   // Cell data as it is: every tetrahedron carries its cell's value.
-  auto k = tetrahedralize(g, {"pressure", false}, &rep);
+  auto k = tetrahedralize(g, {"pressure", false, false, true}, &rep);
   EXPECT_TRUE(rep.fieldFromCells);
   EXPECT_FALSE(rep.cellToPoint);
   ASSERT_EQ(k.cellScalars.size(), 7u);
@@ -287,7 +287,7 @@ TEST(Tetrahedralize, SplitsConformAndConserveVolume) {
   g.pointData.push_back({"s", 1, std::vector<double>(g.pointCount(), 1.0)});
   g.validate();
   TetrahedralizeReport rep;
-  TetMesh m = tetrahedralize(g, {}, &rep);
+  TetMesh m = tetrahedralize(g, {"", false, false, true}, &rep);  // --split-cells
   double vol = 0;
   std::map<std::array<uint32_t, 3>, int> faces;
   for (auto& c : m.cells) {
