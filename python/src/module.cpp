@@ -165,8 +165,11 @@ struct PyTetMesh {
   TetrahedralizeReport report;
   Bounds usedBounds() const {  // the nodes the cells use: what the renderer's bounds are
     Bounds b;
-    for (const Cell& c : mesh.cells)
-      for (uint32_t v : c.v) b.extend(Vec3(mesh.nodes[v].x, mesh.nodes[v].y, mesh.nodes[v].z));
+    for (size_t c = 0; c < mesh.cells.size(); ++c) {
+      uint32_t v[8];
+      const int n = mesh.cellNodes(c, v);
+      for (int k = 0; k < n; ++k) b.extend(Vec3(mesh.nodes[v[k]].x, mesh.nodes[v[k]].y, mesh.nodes[v[k]].z));
+    }
     return b;
   }
 };
@@ -210,6 +213,7 @@ RenderOptions optionsFrom(const nb::dict& d) {
     else if (k == "threads") o.threads = i();
     else if (k == "band_rows") o.bandRows = i();
     else if (k == "simd") o.simd = parseSimdPath(text());
+    else if (k == "split_cells") o.splitCells = argOf<bool>(value, k, "True or False");
     else throw nb::type_error(("unknown render option '" + k + "'").c_str());
   }
   o.validate();

@@ -34,3 +34,15 @@ def test_bad_solution_is_a_clear_error(tmp_path):
         tetvr.read(XYZ, q=cut)
     with pytest.raises(FileNotFoundError):
         tetvr.read(XYZ, q=tmp_path / "missing.q")
+
+
+def test_native_and_split_cells_equal_the_cli(cli, tmp_path):
+    """Hexahedra are rendered with their own field by default; split_cells=True is --split-cells."""
+    mesh = tetvr.read(XYZ, q=Q)
+    native = np.asarray(tetvr.render(mesh, field="Density", view="iso", size=(48, 32)))
+    split = np.asarray(tetvr.render(mesh, field="Density", view="iso", size=(48, 32), split_cells=True))
+    args = [XYZ, "--q", Q, "--field", "Density", "--view", "iso", "--size", "48x32"]
+    assert np.array_equal(native, cli(args, str(tmp_path)))
+    assert np.array_equal(split, cli(args + ["--split-cells"], str(tmp_path)))
+    assert not np.array_equal(native, split)  # two different fields: trilinear and piecewise linear
+    assert np.abs(native - split).max() < 0.2

@@ -97,8 +97,10 @@ class Mesh:
     vectors (N, k) rendered as their magnitude) and keeps them as given: the
     renderer reads them in place where their dtype and layout allow.
     ``tetvr.read``, ``Mesh.from_meshio`` and ``Mesh.from_pyvista`` also take
-    other cell kinds (hexahedra, wedges, pyramids, quadratic cells), split
-    into tetrahedra as the CLI does.
+    other cell kinds: hexahedra, voxels, wedges and pyramids keep their types
+    and are rendered with their own interpolation (``split_cells=True``
+    splits them into tetrahedra, as the CLI's ``--split-cells``); quadratic
+    cells by their corners.
     """
 
     def __init__(self, points, tets, point_data: Optional[Mapping[str, Any]] = None,
@@ -455,7 +457,7 @@ class Image(np.ndarray):
 
 
 _OPTION_NAMES = ("regions", "early_termination", "interleave", "distribution", "buffer_depth", "buffers",
-                 "poll_interval", "sync_interval", "band_rows", "simd")
+                 "poll_interval", "sync_interval", "band_rows", "simd", "split_cells")
 
 
 class Renderer:
@@ -471,8 +473,9 @@ class Renderer:
     or a mixed image). Options as the CLI's flags: size=(W, H), regions,
     early_termination, interleave ("scanline", "pixel"), distribution
     ("as-given", "round-robin"), buffer_depth, buffers, poll_interval,
-    sync_interval, band_rows; field, merge_points, cell_to_point pick the
-    scalar.
+    sync_interval, band_rows, split_cells (split hexahedra, voxels, wedges
+    and pyramids into tetrahedra instead of rendering each with its own
+    interpolation); field, merge_points, cell_to_point pick the scalar.
 
     Threads: one Renderer may be shared by several Python threads. Its calls
     are serialised by a lock of its own (each render, set_scalars and
