@@ -13,7 +13,8 @@ work=build/cost_growth
 figs=${FIGURES:-docs/figures}
 cells=${CELLS:-50000 100000 200000 500000 1000000 2000000}
 sizes=${SIZES:-400 800 1200 1600 2048}
-post=../shared/data/oxygen_post_tet/post_tet.vtk
+. bench/data.sh
+post=$(bench_mesh oxygen_post_tet/post_tet.vtk build/data/oxygen_post_tet/post_tet.vtk)
 mkdir -p "$work" "$figs"
 [ -x build/tetvr ] || make build
 . bench/machine.sh; machine_line

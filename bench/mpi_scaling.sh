@@ -6,7 +6,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-data=${DATA:-../shared/data/oxygen_post_tet/post_tet.vtk}
+. bench/data.sh
+data=${DATA:-$(bench_mesh oxygen_post_tet/post_tet.vtk build/data/oxygen_post_tet/post_tet.vtk)}
 views=+x,-x,+y,-y,+z,-z
 reps=${REPS:-3}
 out=$(mktemp -d)

@@ -6,9 +6,14 @@
 #   bench/pvtu_memory.sh [build]
 set -euo pipefail
 build=${1:-build}
-data=$(cd "$(dirname "$0")/../.." && pwd)/shared/data/bluntfin_tet_upsampled_x2/bluntfin_tet_x2.vtu
 out=$build/bench_pvtu
 mkdir -p "$out"
+# Without ../shared/data: a generated mesh of the same size (1.5M cells).
+. "$(dirname "$0")/data.sh"
+if [ ! -f "$bench_root/../shared/data/bluntfin_tet_upsampled_x2/bluntfin_tet_x2.vtu" ] && [ ! -f "$out/wing_1.5M.vtu" ]; then
+  "$build/tetvr" generate wing --cells 1500000 --out "$out/wing_1.5M.vtu"
+fi
+data=$(bench_mesh bluntfin_tet_upsampled_x2/bluntfin_tet_x2.vtu "$out/wing_1.5M.vtu")
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
 "$build/tetvr" split "$data" --pieces 4 --out "$out/fin.pvtu"
 args=(--size 512x512 --view +x --no-table --out "")

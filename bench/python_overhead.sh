@@ -7,7 +7,8 @@
 # threads. Needs the package in build/pyenv (scripts/check-python.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-data=${DATA:-../shared/data/oxygen_post_tet/post_tet.vtk}
+. bench/data.sh
+data=${DATA:-$(bench_mesh oxygen_post_tet/post_tet.vtk build/data/oxygen_post_tet/post_tet.vtk)}
 rounds=${ROUNDS:-5}
 py=build/pyenv/bin/python
 out=$(mktemp -d)

@@ -7,7 +7,9 @@
 #   bench/series.sh [build]
 set -euo pipefail
 build=${1:-build}
-data=$(cd "$(dirname "$0")/../.." && pwd)/shared/data/oxygen_post_tet/post_tet.vtk
+. "$(dirname "$0")/data.sh"
+data=$(bench_mesh oxygen_post_tet/post_tet.vtk "$build/data/oxygen_post_tet/post_tet.vtk")
+data=$(cd "$(dirname "$data")" && pwd)/$(basename "$data")
 out=$build/bench_series
 mkdir -p "$out"
 {

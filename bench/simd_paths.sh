@@ -8,7 +8,8 @@
 #   bench/simd_paths.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-data=${DATA:-../shared/data/oxygen_post_tet/post_tet.vtk}
+. bench/data.sh
+data=${DATA:-$(bench_mesh oxygen_post_tet/post_tet.vtk build/data/oxygen_post_tet/post_tet.vtk)}
 rounds=${ROUNDS:-3}
 tetvr=build/tetvr
 out=$(mktemp -d)

@@ -15,7 +15,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-data=${DATA:-../shared/data/oxygen_post_tet/post_tet.vtk}
+. bench/data.sh
+data=${DATA:-$(bench_mesh oxygen_post_tet/post_tet.vtk build/data/oxygen_post_tet/post_tet.vtk)}
 rounds=${ROUNDS:-5}
 bands=${BANDS:-4 8 12 16 24 32}
 views=+x,-x,+y,-y,+z,-z

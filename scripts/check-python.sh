@@ -21,7 +21,7 @@ TETVR_CLI=$PWD/build/tetvr "$venv/bin/python" -m pytest -q python/tests
 # tetvr view --help (the Python viewer) against docs/cli.md, with the other subcommands.
 TETVR_PYTHON=$PWD/$venv/bin/python ./scripts/check-cli-docs.sh build/tetvr docs/cli.md
 mpiexec -n 3 "$venv/bin/python" python/tests/mpi_check.py
-post=../shared/data/oxygen_post_tet/post_tet.vtk
+post=build/data/oxygen_post_tet/post_tet.vtk
 if [ -f "$post" ]; then
   "$venv/bin/python" examples/python/render_views.py "$post" --size 200 --out build/post_views.png
 fi

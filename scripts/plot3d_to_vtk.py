@@ -6,14 +6,25 @@ Each hexahedron of the structured grid becomes 5 tetrahedra, the split
 alternating with the cell's parity (i + j + k) so that neighbouring cells
 share their face diagonals (a conforming mesh); every tetrahedron is
 oriented positively. Point scalars: density, pressure (ideal gas, gamma 1.4),
-velocity_magnitude, stagnation_energy.
+velocity_magnitude, stagnation_energy, and with --iblank the grid's IBLANK
+flags (the int32 block after the coordinates) as the field iblank.
 
     scripts/plot3d_to_vtk.py bluntfinxyz.bin bluntfinq.bin out.vtk
+    scripts/plot3d_to_vtk.py postxyz.bin postq.bin post_tet.vtk --iblank \
+        --fields pressure,velocity_magnitude,stagnation_energy,iblank
+    scripts/plot3d_to_vtk.py bluntfinxyz.bin bluntfinq.bin bf.vtk --off bf.off --off-field density
+
+--off also writes the classic ASCII .off of the same tetrahedra: line 1
+`nverts ntets`, then `x y z s` per vertex (s: --off-field), then four
+0-based indices per tetrahedron.
 """
+import argparse
 import math
 import struct
 import sys
 from array import array
+
+FIELDS = ("density", "pressure", "velocity_magnitude", "stagnation_energy")
 
 GAMMA = 1.4
 # Corners 0-7 of a hexahedron: (i, j, k) offsets, VTK's hexahedron order.
@@ -32,7 +43,7 @@ def floats(data, offset, count, what):
     return a
 
 
-def main(xyz_path, q_path, out_path):
+def main(xyz_path, q_path, out_path, fields=FIELDS, iblank=False, off_path=None, off_field="density"):
     xb = open(xyz_path, "rb").read()
     qb = open(q_path, "rb").read()
     ni, nj, nk = struct.unpack(">3i", xb[:12])
@@ -42,6 +53,14 @@ def main(xyz_path, q_path, out_path):
     if struct.unpack(">3i", qb[:12]) != (ni, nj, nk):
         sys.exit(f"plot3d_to_vtk: {q_path}: its grid size differs from {xyz_path}'s")
     xyz = floats(xb, 12, 3 * n, xyz_path)
+    blank = None
+    if iblank:
+        if len(xb) < 12 + 16 * n:
+            sys.exit(f"plot3d_to_vtk: {xyz_path}: {len(xb)} bytes, no IBLANK block (need {12 + 16 * n})")
+        blank = array("i")
+        blank.frombytes(xb[12 + 12 * n:12 + 16 * n])
+        if sys.byteorder == "little":
+            blank.byteswap()
     q = floats(qb, 28, 5 * n, q_path)  # after ni nj nk and fsmach, alpha, re, time
     pts = array("f", [0.0]) * (3 * n)
     for c in range(3):
@@ -83,15 +102,38 @@ def main(xyz_path, q_path, out_path):
         o.write(f"tetrahedra from PLOT3D {xyz_path.split('/')[-1]} + {q_path.split('/')[-1]} (5-tet split)\n".encode())
         o.write(b"BINARY\nDATASET UNSTRUCTURED_GRID\n")
         o.write(f"POINTS {n} float\n".encode() + big(array("f", pts)) + b"\n")
-        o.write(f"CELLS {m} {len(cells)}\n".encode() + big(cells) + b"\n")
+        o.write(f"CELLS {m} {len(cells)}\n".encode() + big(array("i", cells)) + b"\n")
         o.write(f"CELL_TYPES {m}\n".encode() + big(array("i", [10]) * m) + b"\n")
         o.write(f"POINT_DATA {n}\n".encode())
-        for name, a in (("density", rho), ("pressure", pres), ("velocity_magnitude", vmag), ("stagnation_energy", e)):
+        arrays = {"density": rho, "pressure": pres, "velocity_magnitude": vmag, "stagnation_energy": e}
+        if blank is not None:
+            arrays["iblank"] = array("f", blank)
+        for name in fields:
+            if name not in arrays:
+                sys.exit(f"plot3d_to_vtk: field '{name}': expected one of {', '.join(arrays)}")
+        for name, a in ((name, arrays[name]) for name in fields):
             o.write(f"SCALARS {name} float 1\nLOOKUP_TABLE default\n".encode() + big(array("f", a)) + b"\n")
     print(f"plot3d_to_vtk: wrote {out_path}: {ni}x{nj}x{nk} grid, {n} points, {m} tetrahedra")
+    if off_path:
+        if off_field not in arrays:
+            sys.exit(f"plot3d_to_vtk: --off-field '{off_field}': expected one of {', '.join(arrays)}")
+        s = arrays[off_field]
+        with open(off_path, "w") as o:
+            o.write(f"{n} {m}\n")
+            o.writelines(f"{pts[3 * p]:.7g} {pts[3 * p + 1]:.7g} {pts[3 * p + 2]:.7g} {s[p]:.7g}\n" for p in range(n))
+            o.writelines(f"{cells[5 * c + 1]} {cells[5 * c + 2]} {cells[5 * c + 3]} {cells[5 * c + 4]}\n"
+                         for c in range(m))
+        print(f"plot3d_to_vtk: wrote {off_path}: {n} vertices ({off_field}), {m} tetrahedra")
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 4:
-        sys.exit(__doc__)
-    main(*sys.argv[1:])
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("xyz")
+    ap.add_argument("q")
+    ap.add_argument("out")
+    ap.add_argument("--fields", default=",".join(FIELDS), help="point fields to write, comma-separated")
+    ap.add_argument("--iblank", action="store_true", help="the XYZ file has an IBLANK block: read it (field iblank)")
+    ap.add_argument("--off", help="also write this classic ASCII .off file")
+    ap.add_argument("--off-field", default="density", help="the .off file's vertex scalar")
+    a = ap.parse_args()
+    main(a.xyz, a.q, a.out, a.fields.split(","), a.iblank, a.off, a.off_field)

@@ -1,6 +1,33 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
-set(TEST_DEFS TETVR_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+# The real datasets kept in the repository (data/), and the meshes derived
+# from their raw originals at build time with the project's own converter
+# (scripts/plot3d_to_vtk.py).
+set(TETVR_DATA_DIR ${PROJECT_SOURCE_DIR}/data)
+set(TETVR_DERIVED_DIR ${PROJECT_BINARY_DIR}/data)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+set(TETVR_PLOT3D ${PROJECT_SOURCE_DIR}/scripts/plot3d_to_vtk.py)
+add_custom_command(
+  OUTPUT ${TETVR_DERIVED_DIR}/oxygen_post_tet/post_tet.vtk
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${TETVR_DERIVED_DIR}/oxygen_post_tet
+  COMMAND Python3::Interpreter ${TETVR_PLOT3D} ${TETVR_DATA_DIR}/oxygen_post_tet/postxyz.bin
+          ${TETVR_DATA_DIR}/oxygen_post_tet/postq.bin ${TETVR_DERIVED_DIR}/oxygen_post_tet/post_tet.vtk
+          --iblank --fields pressure,velocity_magnitude,stagnation_energy,iblank
+  DEPENDS ${TETVR_PLOT3D} ${TETVR_DATA_DIR}/oxygen_post_tet/postxyz.bin ${TETVR_DATA_DIR}/oxygen_post_tet/postq.bin
+  COMMENT "Oxygen Post: PLOT3D to tetrahedra (data/oxygen_post_tet)" VERBATIM)
+add_custom_command(
+  OUTPUT ${TETVR_DERIVED_DIR}/bluntfin_tet/bluntfin_tet.vtk ${TETVR_DERIVED_DIR}/bluntfin_tet/bluntfin_tet.off
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${TETVR_DERIVED_DIR}/bluntfin_tet
+  COMMAND Python3::Interpreter ${TETVR_PLOT3D} ${PROJECT_SOURCE_DIR}/share/data/bluntfin/bluntfinxyz.bin
+          ${PROJECT_SOURCE_DIR}/share/data/bluntfin/bluntfinq.bin ${TETVR_DERIVED_DIR}/bluntfin_tet/bluntfin_tet.vtk
+          --off ${TETVR_DERIVED_DIR}/bluntfin_tet/bluntfin_tet.off --off-field density
+  DEPENDS ${TETVR_PLOT3D} ${PROJECT_SOURCE_DIR}/share/data/bluntfin/bluntfinxyz.bin
+          ${PROJECT_SOURCE_DIR}/share/data/bluntfin/bluntfinq.bin
+  COMMENT "Blunt Fin: PLOT3D to tetrahedra (.vtk and .off)" VERBATIM)
+add_custom_target(tetvr_derived_data ALL DEPENDS ${TETVR_DERIVED_DIR}/oxygen_post_tet/post_tet.vtk
+                                                 ${TETVR_DERIVED_DIR}/bluntfin_tet/bluntfin_tet.vtk)
+set(TEST_DEFS TETVR_DATA="${TETVR_DATA_DIR}"
+              TETVR_DERIVED_DATA="${TETVR_DERIVED_DIR}"
               TETVR_TEST_OUTPUT="${CMAKE_CURRENT_BINARY_DIR}/output"
               TETVR_CLI="$<TARGET_FILE:tetvr_cli>"
               TETVR_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
@@ -23,11 +50,15 @@ target_include_directories(tetvr_regression_tests PRIVATE ${PROJECT_SOURCE_DIR}/
 target_link_libraries(tetvr_regression_tests PRIVATE tetvr tetvr_reference GTest::gtest_main tetvr_warnings)
 target_compile_definitions(tetvr_regression_tests PRIVATE ${TEST_DEFS})
 add_dependencies(tetvr_regression_tests tetvr_cli)
+add_dependencies(tetvr_unit_tests tetvr_derived_data)
 gtest_discover_tests(tetvr_regression_tests PROPERTIES LABELS regression DISCOVERY_TIMEOUT 60)
 # docs/cli.md and every subcommand's --help name the same options.
 add_test(NAME cli.docs_match_help COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-cli-docs.sh $<TARGET_FILE:tetvr_cli>
                                           ${PROJECT_SOURCE_DIR}/docs/cli.md)
 set_tests_properties(cli.docs_match_help PROPERTIES LABELS regression PASS_REGULAR_EXPRESSION "check-cli-docs: passed")
+# The repository stands alone: nothing names a path outside it (only bench/ may, with a fallback).
+add_test(NAME standalone.no_outside_paths COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-standalone.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(standalone.no_outside_paths PROPERTIES LABELS regression PASS_REGULAR_EXPRESSION "check-standalone: passed")
 # One binary for every x86-64 CPU: no AVX instruction outside the AVX span kernels.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND NOT TETVR_NATIVE)
   add_test(NAME isa.no_avx_outside_the_kernels COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-isa.sh $<TARGET_FILE:tetvr_cli>)
@@ -69,7 +100,7 @@ foreach(bad "--buffer-depth;0;buffer-depth" "--regions;0;regions" "--interleave;
   list(GET bad 2 name)
   add_test(NAME mpi.bad_setting.${name}.np3
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_cli> render
-                   ${PROJECT_SOURCE_DIR}/../shared/data/vtk_post_small/post.vtk ${opt} ${val} --out "")
+                   ${TETVR_DATA_DIR}/vtk_post_small/post.vtk ${opt} ${val} --out "")
   set_tests_properties(mpi.bad_setting.${name}.np3 PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT "${TETVR_MPI_ENV}"
                        PASS_REGULAR_EXPRESSION "tetvr: error: --${name}")
 endforeach()
@@ -78,6 +109,23 @@ add_test(NAME mpi.bad_file.np3
                  ${CMAKE_CURRENT_BINARY_DIR}/no-such-mesh.vtk --out "")
 set_tests_properties(mpi.bad_file.np3 PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT "${TETVR_MPI_ENV}"
                      PASS_REGULAR_EXPRESSION "no-such-mesh.vtk: cannot open")
+
+# A rank failing in a test's setup (an exception: a missing file; or an
+# ASSERT) ends every rank within seconds with its message, never a hang.
+add_executable(tetvr_mpi_failing_rank_check mpi/mpi_failing_rank_check.cpp mpi/mpi_gtest_main.cpp)
+target_include_directories(tetvr_mpi_failing_rank_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tetvr_mpi_failing_rank_check PRIVATE tetvr tetvr_mpi tetvr_warnings GTest::gtest)
+foreach(cfg "ThrowsInSetup;rank 1: FailingRank.ThrowsInSetup: .*no-such-mesh.vtk: cannot open"
+            "FatalFailureInSetup;rank 1: FailingRank.FatalFailureInSetup: .*mpi_failing_rank_check.cpp:[0-9]+: a fatal failure")
+  list(GET cfg 0 name)
+  list(GET cfg 1 want)
+  add_test(NAME mpi.failing_rank.${name}.np3
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/expect_failure.sh "${want}"
+                   ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 ${MPIEXEC_PREFLAGS}
+                   $<TARGET_FILE:tetvr_mpi_failing_rank_check> --gtest_filter=FailingRank.${name})
+  set_tests_properties(mpi.failing_rank.${name}.np3 PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT "${TETVR_MPI_ENV}"
+                       PASS_REGULAR_EXPRESSION "expect_failure: passed")
+endforeach()
 
 # Two renderers at once on disjoint sub-communicators, each rank with its own slab.
 add_executable(tetvr_mpi_subcomm_check mpi/mpi_subcomm_check.cpp mpi/mpi_gtest_main.cpp)
@@ -92,7 +140,7 @@ endforeach()
 # Parallel reading (.pvtu), series (.pvd) and field lists through the CLI.
 add_test(NAME mpi.pvtu_series
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/pvtu_check.sh $<TARGET_FILE:tetvr_cli> ${MPIEXEC_EXECUTABLE}
-                 ${PROJECT_SOURCE_DIR}/../shared/data ${CMAKE_CURRENT_BINARY_DIR}/output/pvtu)
+                 ${TETVR_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/output/pvtu)
 set_tests_properties(mpi.pvtu_series PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2
                      PASS_REGULAR_EXPRESSION "pvtu_check: all passed")
 # Failures end the job: a write error on rank 0 in the middle of a
@@ -100,7 +148,7 @@ set_tests_properties(mpi.pvtu_series PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONME
 # the job within 10 s.
 add_test(NAME mpi.write_error.np3
          COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_cli> render
-                 ${PROJECT_SOURCE_DIR}/../shared/data/vtk_post_small/post.vtk --view +x,iso,+y --size 32x32 --no-table
+                 ${TETVR_DATA_DIR}/vtk_post_small/post.vtk --view +x,iso,+y --size 32x32 --no-table
                  --out ${CMAKE_CURRENT_BINARY_DIR}/output/no_such_folder/frame.png)
 set_tests_properties(mpi.write_error.np3 PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT "${TETVR_MPI_ENV}"
                      PASS_REGULAR_EXPRESSION "frame_000.png: cannot write PNG")
@@ -115,20 +163,20 @@ foreach(stage read:1 distribute:2 frame:1 frame:0 gather:2 gather:0)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/expect_failure.sh
                    "tetvr: error: injected failure at ${s} \\(TETVR_FAIL_AT\\) \\(rank ${r}\\)"
                    ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_cli> render
-                   ${PROJECT_SOURCE_DIR}/../shared/data/vtk_post_small/post.vtk --view +x,iso,+y --size 32x32 --no-table --out "")
+                   ${TETVR_DATA_DIR}/vtk_post_small/post.vtk --view +x,iso,+y --size 32x32 --no-table --out "")
   set_tests_properties(mpi.fail_at.${name}.np3 PROPERTIES LABELS mpi TIMEOUT 60
                        ENVIRONMENT "${TETVR_MPI_ENV};TETVR_FAIL_AT=${stage}"
                        PASS_REGULAR_EXPRESSION "expect_failure: passed")
 endforeach()
 add_test(NAME mpi.killed_rank
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/killed_rank.sh $<TARGET_FILE:tetvr_cli> ${MPIEXEC_EXECUTABLE}
-                 ${PROJECT_SOURCE_DIR}/../shared/data/vtk_post_small/post.vtk)
+                 ${TETVR_DATA_DIR}/vtk_post_small/post.vtk)
 set_tests_properties(mpi.killed_rank PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2
                      RUN_SERIAL TRUE PASS_REGULAR_EXPRESSION "killed_rank: passed")
 # Threads under mpiexec: the same image bit for bit for any thread count.
 add_test(NAME mpi.threads
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/threads_check.sh $<TARGET_FILE:tetvr_cli> ${MPIEXEC_EXECUTABLE}
-                 ${PROJECT_SOURCE_DIR}/../shared/data ${CMAKE_CURRENT_BINARY_DIR}/output/threads)
+                 ${TETVR_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/output/threads)
 set_tests_properties(mpi.threads PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2
                      PASS_REGULAR_EXPRESSION "threads_check: all passed")
 # Broken pieces: one clear error naming the file, every rank exits, no hang.

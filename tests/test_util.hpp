@@ -10,7 +10,10 @@
 
 namespace tetvr::test {
 
-inline std::string dataPath(const std::string& rel) { return std::string(TETVR_SHARED_DATA) + "/" + rel; }
+// The real datasets kept in the repository (data/, each with its PROVENANCE.md).
+inline std::string dataPath(const std::string& rel) { return std::string(TETVR_DATA) + "/" + rel; }
+// The meshes the build derives from data/'s raw originals (tests/CMakeLists.txt: tetvr_derived_data).
+inline std::string derivedDataPath(const std::string& rel) { return std::string(TETVR_DERIVED_DATA) + "/" + rel; }
 inline std::string outputPath(const std::string& name) {
   std::filesystem::create_directories(TETVR_TEST_OUTPUT);
   return std::string(TETVR_TEST_OUTPUT) + "/" + name;

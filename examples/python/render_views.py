@@ -2,8 +2,11 @@
 
     python examples/python/render_views.py [MESH] [--out post_views.png]
 
-MESH defaults to ../shared/data/oxygen_post_tet/post_tet.vtk (beside the
-repository). Needs the tetvr package (pip install .) and matplotlib.
+MESH defaults to build/data/oxygen_post_tet/post_tet.vtk, which the build
+makes from the PLOT3D originals in data/oxygen_post_tet (or make it by hand:
+scripts/plot3d_to_vtk.py data/oxygen_post_tet/postxyz.bin
+data/oxygen_post_tet/postq.bin post_tet.vtk --iblank). Needs the tetvr
+package (pip install .) and matplotlib.
 """
 import argparse
 import os
@@ -18,7 +21,7 @@ import numpy as np
 import tetvr
 
 here = os.path.dirname(os.path.abspath(__file__))
-default = os.path.join(here, "..", "..", "..", "shared", "data", "oxygen_post_tet", "post_tet.vtk")
+default = os.path.join(here, "..", "..", "build", "data", "oxygen_post_tet", "post_tet.vtk")
 ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
 ap.add_argument("mesh", nargs="?", default=default)
 ap.add_argument("--out", default="post_views.png")

@@ -7,14 +7,17 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CLI = os.environ.get("TETVR_CLI", os.path.join(ROOT, "build", "tetvr"))
-DATA = os.environ.get("TETVR_SHARED_DATA", os.path.join(os.path.dirname(ROOT), "shared", "data"))
+# The datasets kept in the repository, and the meshes the C++ build derives
+# from them (tests/CMakeLists.txt: tetvr_derived_data).
+DATA = os.path.join(ROOT, "data")
+DERIVED = os.environ.get("TETVR_DERIVED_DATA", os.path.join(os.path.dirname(CLI), "data"))
 
 
 @pytest.fixture(scope="session")
 def post_path():
     p = os.path.join(DATA, "vtk_post_small", "post.vtk")
     if not os.path.exists(p):
-        pytest.skip(f"{p}: the shared data is not here")
+        pytest.fail(f"{p}: missing from the repository")
     return p
 
 

@@ -9,7 +9,7 @@ import pytest
 
 import tetvr
 
-from conftest import DATA, ROOT
+from conftest import DERIVED, ROOT
 
 
 def same(a, b):
@@ -154,8 +154,8 @@ def test_repr_png_and_to_png(post_path, tmp_path):
 
 
 def test_render_releases_the_gil(post_path):
-    mesh = tetvr.read(os.path.join(DATA, "oxygen_post_tet", "post_tet.vtk")) if os.path.exists(
-        os.path.join(DATA, "oxygen_post_tet", "post_tet.vtk")) else tetvr.read(post_path)
+    mesh = tetvr.read(os.path.join(DERIVED, "oxygen_post_tet", "post_tet.vtk")) if os.path.exists(
+        os.path.join(DERIVED, "oxygen_post_tet", "post_tet.vtk")) else tetvr.read(post_path)
     r = tetvr.Renderer(mesh, size=(600, 600), threads=1)
     ticks = [0]
     stop = threading.Event()
@@ -183,7 +183,7 @@ def test_render_releases_the_gil(post_path):
 def test_ctrl_c_stops_a_long_render(post_path):
     import _thread
 
-    path = os.path.join(DATA, "oxygen_post_tet", "post_tet.vtk")
+    path = os.path.join(DERIVED, "oxygen_post_tet", "post_tet.vtk")
     mesh = tetvr.read(path if os.path.exists(path) else post_path)
     r = tetvr.Renderer(mesh, size=(1600, 1600), threads=1)
     t0 = time.time()

@@ -65,7 +65,7 @@ const TetMesh& sceneMesh(const std::string& name) {
   static TetMesh post, wing;
   static bool loaded = false;
   if (!loaded && test::world().rank() == 0) {
-    post = loadTetMesh(std::string(TETVR_SHARED_DATA) + "/vtk_post_small/post.vtk", {});
+    post = loadTetMesh(std::string(TETVR_DATA) + "/vtk_post_small/post.vtk", {});
     wing = generateWing(20000);
   }
   loaded = true;

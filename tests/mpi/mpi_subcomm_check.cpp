@@ -34,7 +34,7 @@ TEST(SubCommunicators, TwoRenderersAtOnceEachEqualToItsSingleProcessImage) {
   MPI_Isend(&token, 1, MPI_INT, (world + 1) % P, 0, MPI_COMM_WORLD, &mine[1]);
 
   const TetMesh mesh = colour == 0 ? generateWing(15000)
-                                   : loadTetMesh(std::string(TETVR_SHARED_DATA) + "/vtk_post_small/post.vtk", {});
+                                   : loadTetMesh(std::string(TETVR_DATA) + "/vtk_post_small/post.vtk", {});
   // This rank's slab of cells, with the points they use (global ids given).
   std::vector<std::pair<float, uint32_t>> order;
   for (uint32_t c = 0; c < mesh.cells.size(); ++c) order.push_back({mesh.nodes[mesh.cells[c].v[0]].z, c});

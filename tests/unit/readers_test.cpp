@@ -1,4 +1,4 @@
-// Readers on the real files of ../shared/data, on small hand-written files in
+// Readers on the real files of data/ (and the meshes derived from them), on small hand-written files in
 // every supported encoding, and on bad files (each a clear error naming it).
 #include <gtest/gtest.h>
 #include <zlib.h>
@@ -81,15 +81,15 @@ TEST(Readers, RealLegacyBinaryFiles) {
   EXPECT_EQ(s.cellCount(), 31135u);
   EXPECT_EQ(s.pointData.size(), 3u);
   TetrahedralizeReport rep;
-  auto o = loadTetMesh(test::dataPath("oxygen_post_tet/post_tet.vtk"), {"velocity_magnitude", true}, &rep);
+  auto o = loadTetMesh(test::derivedDataPath("oxygen_post_tet/post_tet.vtk"), {"velocity_magnitude", true}, &rep);
   EXPECT_EQ(rep.inputCells, 513375u);
   EXPECT_EQ(rep.mergedPoints, 1444u);  // the O-grid seam
 }
 
 TEST(Readers, OffAndVtkOfTheSameMeshAgree) {
   TetrahedralizeReport a, b;
-  auto v = loadTetMesh(test::dataPath("bluntfin_tet/bluntfin_tet.vtk"), {"density", false}, &a);
-  auto o = loadTetMesh(test::dataPath("bluntfin_tet/bluntfin_tet.off"), {}, &b);
+  auto v = loadTetMesh(test::derivedDataPath("bluntfin_tet/bluntfin_tet.vtk"), {"density", false}, &a);
+  auto o = loadTetMesh(test::derivedDataPath("bluntfin_tet/bluntfin_tet.off"), {}, &b);
   EXPECT_EQ(a.inputCells, 187395u);
   EXPECT_EQ(a.zeroVolume, 77u);
   EXPECT_EQ(b.zeroVolume, 77u);
@@ -108,9 +108,9 @@ TEST(Readers, RealVtuFiles) {
   EXPECT_EQ(rep.cellTypes[24], 56786u);  // quadratic tets: corners only
   EXPECT_TRUE(rep.fieldFromCells);
   EXPECT_EQ(q.cells.size() + rep.zeroVolume, 56786u);
-  auto g = readMesh(test::dataPath("bluntfin_tet_upsampled_x2/bluntfin_tet_x2.vtu"));  // meshio, Int32, Int64 types
-  EXPECT_EQ(g.pointCount(), 313551u);
-  EXPECT_EQ(g.cellCount(), 1499160u);
+  auto g = readMesh(test::dataPath("vtk_post_small/post_meshio.vtu"));  // meshio, Int32, Int64 types
+  EXPECT_EQ(g.pointCount(), 2288u);
+  EXPECT_EQ(g.cellCount(), 8750u);
 }
 
 TEST(Readers, VtuEncodings) {
