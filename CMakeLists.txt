@@ -11,6 +11,11 @@ option(TETVR_FUZZ "Build the libFuzzer harnesses (clang; ASan + UBSan on everyth
 # ON builds everything for this machine's CPU instead (-march=native, one
 # span kernel: it will not run on older CPUs).
 option(TETVR_NATIVE "Build for this machine's CPU only (-march=native)" OFF)
+# MPI is optional: without it the core library, the CLI (one process, its
+# threads) and the Python module build and run; tetvr::mpi (the transport
+# over a caller's communicator), the CLI under mpiexec and mpi4py support
+# come with it. ON uses MPI when it is found, and says so when it is not.
+option(TETVR_MPI "Build tetvr::mpi and the CLI's mpiexec support (when MPI is found)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -36,7 +41,21 @@ if(TETVR_NATIVE)
   endif()
 endif()
 
-find_package(MPI REQUIRED COMPONENTS CXX)
+include(GNUInstallDirs)
+set(TETVR_SHARE_DIR ${CMAKE_INSTALL_DATADIR}/tetvr)
+set(TETVR_WITH_MPI OFF)
+if(TETVR_MPI)
+  find_package(MPI COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    set(TETVR_WITH_MPI ON)
+  else()
+    message(WARNING "tetvr: MPI (C++) not found: building without it, as with -DTETVR_MPI=OFF (the library and "
+                    "the CLI run one process with threads; no tetvr::mpi, no mpiexec). Install Open MPI "
+                    "(libopenmpi-dev) and reconfigure for parallel rendering.")
+  endif()
+else()
+  message(STATUS "tetvr: TETVR_MPI=OFF: one process with threads; no tetvr::mpi, no mpiexec")
+endif()
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(nlohmann_json 3.9 REQUIRED)
@@ -63,14 +82,4 @@ if(TETVR_BUILD_TESTS)
 endif()
 add_subdirectory(bench)
 
-include(CMakePackageConfigHelpers)
-install(TARGETS tetvr tetvr_mpi tetvr_cli EXPORT tetvrTargets
-        ARCHIVE DESTINATION lib RUNTIME DESTINATION bin)
-install(DIRECTORY include/tetvr DESTINATION include)
-install(EXPORT tetvrTargets NAMESPACE tetvr:: DESTINATION lib/cmake/tetvr)
-configure_package_config_file(cmake/tetvrConfig.cmake.in
-  ${CMAKE_CURRENT_BINARY_DIR}/tetvrConfig.cmake INSTALL_DESTINATION lib/cmake/tetvr)
-write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/tetvrConfigVersion.cmake
-  COMPATIBILITY SameMinorVersion)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tetvrConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/tetvrConfigVersion.cmake
-        DESTINATION lib/cmake/tetvr)
+include(TetvrInstall)

@@ -53,8 +53,11 @@ target_link_libraries(tetvr
 set_target_properties(tetvr PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME tetvr)
 add_library(tetvr::tetvr ALIAS tetvr)
 
-add_library(tetvr_mpi STATIC comm/mpi_transport.cpp)
-target_include_directories(tetvr_mpi PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tetvr_mpi PUBLIC tetvr MPI::MPI_CXX PRIVATE $<BUILD_INTERFACE:tetvr_warnings>)
-set_target_properties(tetvr_mpi PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME mpi)
-add_library(tetvr::mpi ALIAS tetvr_mpi)
+# With MPI only (TETVR_MPI, CMakeLists.txt).
+if(TETVR_WITH_MPI)
+  add_library(tetvr_mpi STATIC comm/mpi_transport.cpp)
+  target_include_directories(tetvr_mpi PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(tetvr_mpi PUBLIC tetvr MPI::MPI_CXX PRIVATE $<BUILD_INTERFACE:tetvr_warnings>)
+  set_target_properties(tetvr_mpi PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME mpi)
+  add_library(tetvr::mpi ALIAS tetvr_mpi)
+endif()

@@ -65,6 +65,18 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND NOT TETVR_NATIVE)
   set_tests_properties(isa.no_avx_outside_the_kernels PROPERTIES LABELS regression PASS_REGULAR_EXPRESSION "check-isa: passed")
 endif()
 
+# The installed package on its own: a moved temporary prefix, run from
+# another folder with neither tree in the environment (render, simulate,
+# plot, the find_package example).
+add_test(NAME install.prefix COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-install.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(install.prefix PROPERTIES LABELS install TIMEOUT 300 PASS_REGULAR_EXPRESSION "check-install: passed")
+
+# The rest needs MPI (TETVR_MPI).
+if(NOT TETVR_WITH_MPI)
+  message(STATUS "tetvr: built without MPI: the mpi.* tests are left out")
+  return()
+endif()
+
 # Tests at several rank counts, oversubscribed on a small machine.
 add_executable(tetvr_mpi_check mpi/mpi_image_check.cpp mpi/mpi_gtest_main.cpp)
 target_include_directories(tetvr_mpi_check PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -15,7 +15,6 @@
 #include "cli_world.hpp"
 #include "commands.hpp"
 #include "tetvr/mesh_share.hpp"
-#include "tetvr/mpi.hpp"
 #include "tetvr/renderer.hpp"
 #include "tetvr/stats.hpp"
 
@@ -341,7 +340,7 @@ void addRender(CLI::App& app) {
       info["skipped_cells"] = {{"zero_volume", setup.zeroVolume}};
       info["inverted_cells"] = setup.inverted;
       info["settings"] = settingsJson(renderer->options(), world.size(), &setup);
-      info["machine"] = {{"mpi", mpiLibraryVersion()}};
+      info["machine"] = {{"mpi", cli::mpiVersion()}};
       info["distribution"] = {{"bytes_received_rank0", setup.bytesReceived}, {"seconds", setup.seconds}};
       info["setup_s"] = setup.seconds;
       info["transfer_function"] = tfs[0].toJson();
