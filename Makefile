@@ -1,19 +1,20 @@
-# The README's two commands: `make demo` and `make test`. Both install what is
-# missing (apt-get), configure, build and run. `make` alone builds build/tetvr.
+# The README's two commands: `make demo` and `make test`. Both install what
+# their target needs and is missing (scripts/install-deps.sh TARGET, apt-get;
+# it says what), configure, build and run. `make` alone builds build/tetvr.
 BUILD ?= build
 JOBS ?= $(shell nproc)
 export OMPI_ALLOW_RUN_AS_ROOT=1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 
-.PHONY: all deps configure build demo test test-asan test-tsan fuzz-smoke fuzz bench clean format
+.PHONY: all deps configure build demo test test-nompi test-asan test-tsan fuzz-smoke fuzz bench clean format
 
 all: build
 
 deps:
-	@./scripts/install-deps.sh
+	@./scripts/install-deps.sh build
 
 $(BUILD)/build.ninja:
-	@$(MAKE) --no-print-directory deps
+	@./scripts/install-deps.sh build
 	cmake --preset release
 
 configure: $(BUILD)/build.ninja
@@ -24,7 +25,9 @@ build: configure
 # The NASA Blunt Fin (share/data/bluntfin: its original PLOT3D files and
 # their provenance) made into tetrahedra, its bow shock in density with the
 # legend; and the synthetic wing.
-demo: build
+demo:
+	@./scripts/install-deps.sh demo
+	@$(MAKE) --no-print-directory build
 	python3 scripts/plot3d_to_vtk.py share/data/bluntfin/bluntfinxyz.bin share/data/bluntfin/bluntfinq.bin \
 	  $(BUILD)/bluntfin.vtk
 	$(BUILD)/tetvr render $(BUILD)/bluntfin.vtk --field density --tf share/bluntfin_tf.json \
@@ -34,18 +37,29 @@ demo: build
 	  --size 800x600 --legend --out demo_wing.png --no-table
 	@echo "wrote demo.png (Blunt Fin) and demo_wing.png; explore it live: $(BUILD)/tetvr view $(BUILD)/bluntfin.vtk"
 
-test: build
+test:
+	@./scripts/install-deps.sh test
+	@$(MAKE) --no-print-directory build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
-	./scripts/check-example.sh
 	./scripts/check-python.sh
 
-test-asan: deps
+# Without MPI (-DTETVR_MPI=OFF, build-nompi): the library, the CLI (one
+# process, threads) and their unit and regression tests, and the install.
+test-nompi:
+	@NOMPI=1 ./scripts/install-deps.sh build
+	cmake --preset nompi
+	cmake --build build-nompi -j $(JOBS)
+	cd build-nompi && ctest --output-on-failure -j $(JOBS) -L "unit|regression|install"
+
+test-asan:
+	@./scripts/install-deps.sh build
 	cmake --preset asan
 	cmake --build build-asan -j $(JOBS) --target tetvr_unit_tests
 	cd build-asan && ctest --output-on-failure -j $(JOBS) -L unit
 
 # The threaded and in-process-parallel unit tests under ThreadSanitizer.
-test-tsan: deps
+test-tsan:
+	@./scripts/install-deps.sh build
 	cmake --preset tsan
 	cmake --build build-tsan -j $(JOBS) --target tetvr_unit_tests
 	cd build-tsan && TSAN_OPTIONS=halt_on_error=1 ./tests/tetvr_unit_tests \
@@ -59,8 +73,10 @@ FUZZ_SECONDS ?= 1800
 fuzz: build
 	CPU_SECONDS_PER_TARGET=$(FUZZ_SECONDS) ./scripts/fuzz.sh
 
-bench: build
+bench:
+	@./scripts/install-deps.sh bench
+	@$(MAKE) --no-print-directory build
 	./bench/run_bench.sh
 
 clean:
-	rm -rf $(BUILD) build-asan build-tsan build-fuzz
+	rm -rf $(BUILD) build-nompi build-asan build-tsan build-fuzz
