@@ -6,7 +6,7 @@ JOBS ?= $(shell nproc)
 export OMPI_ALLOW_RUN_AS_ROOT=1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 
-.PHONY: all deps configure build demo test test-nompi test-asan test-tsan fuzz-smoke fuzz bench clean format
+.PHONY: all deps configure build demo test test-long test-nompi test-asan test-tsan fuzz-smoke fuzz bench clean format
 
 all: build
 
@@ -40,15 +40,20 @@ demo:
 test:
 	@./scripts/install-deps.sh test
 	@$(MAKE) --no-print-directory build
-	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE long
 	./scripts/check-python.sh
+
+# The ctest cases labelled long (more MPI rank counts and stress runs, the
+# ones the others cover on a small machine), run by CI after make test.
+test-long: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -L long
 
 # Without MPI (-DTETVR_MPI=OFF, build-nompi): the library, the CLI (one
 # process, threads) and their unit and regression tests, and the install.
 test-nompi:
 	@NOMPI=1 ./scripts/install-deps.sh build
 	cmake --preset nompi
-	cmake --build build-nompi -j $(JOBS)
+	cmake --build build-nompi -j $(JOBS) --target tetvr_cli tetvr_unit_tests tetvr_regression_tests tetvr_derived_data
 	cd build-nompi && ctest --output-on-failure -j $(JOBS) -L "unit|regression|install"
 
 test-asan:

@@ -84,16 +84,30 @@ target_link_libraries(tetvr_mpi_check PRIVATE tetvr tetvr_mpi tetvr_reference te
 target_include_directories(tetvr_mpi_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(tetvr_mpi_check PRIVATE ${TEST_DEFS})
 set(TETVR_MPI_ENV OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1)
+# Label "long" (make test-long, run by CI after make test): the rank counts
+# whose cases the others already cover on a 2-core machine (4: an even count
+# between 2 and 8, also run by mpi.stress.np4; 7: an odd one like 3 and 5)
+# and the second stress run; each takes 1-2 minutes oversubscribed.
 foreach(np 1 2 3 4 5 7 8)
   add_test(NAME mpi.images.np${np}
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_mpi_check>
                    --gtest_filter=Settings/*)
-  set_tests_properties(mpi.images.np${np} PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2)
+  set(labels mpi)
+  if(np EQUAL 4 OR np EQUAL 7)
+    set(labels "mpi;long")
+  endif()
+  set_tests_properties(mpi.images.np${np} PROPERTIES LABELS "${labels}" TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}"
+                       PROCESSORS 2)
 endforeach()
 foreach(np 4 8)
   add_test(NAME mpi.stress.np${np}
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_mpi_check> --gtest_filter=Stress/*)
-  set_tests_properties(mpi.stress.np${np} PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2)
+  set(labels mpi)
+  if(np EQUAL 8)
+    set(labels "mpi;long")
+  endif()
+  set_tests_properties(mpi.stress.np${np} PROPERTIES LABELS "${labels}" TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}"
+                       PROCESSORS 2)
 endforeach()
 # Threads per rank under MPI (MPI_THREAD_MULTIPLE), the model predicting each thread.
 foreach(cfg "1;3" "2;2" "3;2")
