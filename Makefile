@@ -24,10 +24,11 @@ build: configure
 
 # The NASA Blunt Fin (share/data/bluntfin: its original PLOT3D files and
 # their provenance) made into tetrahedra, its bow shock in density with the
-# legend; and the synthetic wing.
+# legend; and the synthetic wing. Builds the CLI alone (make test builds the rest).
 demo:
 	@./scripts/install-deps.sh demo
-	@$(MAKE) --no-print-directory build
+	@$(MAKE) --no-print-directory configure
+	cmake --build $(BUILD) -j $(JOBS) --target tetvr_cli
 	python3 scripts/plot3d_to_vtk.py share/data/bluntfin/bluntfinxyz.bin share/data/bluntfin/bluntfinq.bin \
 	  $(BUILD)/bluntfin.vtk
 	$(BUILD)/tetvr render $(BUILD)/bluntfin.vtk --field density --tf share/bluntfin_tf.json \
