@@ -83,7 +83,11 @@ target_include_directories(tetvr_mpi_check PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(tetvr_mpi_check PRIVATE tetvr tetvr_mpi tetvr_reference tetvr_warnings GTest::gtest)
 target_include_directories(tetvr_mpi_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(tetvr_mpi_check PRIVATE ${TEST_DEFS})
-set(TETVR_MPI_ENV OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1)
+# MPI's own blocking calls yield when waiting even when not oversubscribed
+# (np <= cores, where Open MPI otherwise spins), as tetvr's waits do: on a
+# shared 2-core machine a spinning rank takes the core from the others.
+set(TETVR_MPI_ENV OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+                  OMPI_MCA_mpi_yield_when_idle=1)
 # Label "long" (make test-long, run by CI after make test): the rank counts
 # whose cases the others already cover on a 2-core machine (4: an even count
 # between 2 and 8, also run by mpi.stress.np4; 7: an odd one like 3 and 5)
