@@ -1,19 +1,20 @@
-# The README's two commands: `make demo` and `make test`. Both install what is
-# missing (apt-get), configure, build and run. `make` alone builds build/tetvr.
+# The README's two commands: `make demo` and `make test`. Both install what
+# their target needs and is missing (scripts/install-deps.sh TARGET, apt-get;
+# it says what), configure, build and run. `make` alone builds build/tetvr.
 BUILD ?= build
 JOBS ?= $(shell nproc)
 export OMPI_ALLOW_RUN_AS_ROOT=1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 
-.PHONY: all deps configure build demo test test-asan test-tsan fuzz-smoke fuzz bench clean format
+.PHONY: all deps configure build demo test test-long test-nompi test-asan test-tsan fuzz-smoke fuzz bench clean format
 
 all: build
 
 deps:
-	@./scripts/install-deps.sh
+	@./scripts/install-deps.sh build
 
 $(BUILD)/build.ninja:
-	@$(MAKE) --no-print-directory deps
+	@./scripts/install-deps.sh build
 	cmake --preset release
 
 configure: $(BUILD)/build.ninja
@@ -23,8 +24,12 @@ build: configure
 
 # The NASA Blunt Fin (share/data/bluntfin: its original PLOT3D files and
 # their provenance) read directly as hexahedra, its bow shock in density
-# with the legend; and the synthetic wing.
-demo: build
+# with the legend; and the synthetic wing. Builds the CLI alone (make test
+# builds the rest).
+demo:
+	@./scripts/install-deps.sh demo
+	@$(MAKE) --no-print-directory configure
+	cmake --build $(BUILD) -j $(JOBS) --target tetvr_cli
 	$(BUILD)/tetvr render share/data/bluntfin/bluntfinxyz.bin --q share/data/bluntfin/bluntfinq.bin \
 	  --field density --tf share/bluntfin_tf.json \
 	  --camera share/bluntfin_camera.json --size 800x500 --legend --out demo.png --stats $(BUILD)/demo_stats.json
@@ -33,18 +38,34 @@ demo: build
 	  --size 800x600 --legend --out demo_wing.png --no-table
 	@echo "wrote demo.png (Blunt Fin) and demo_wing.png; explore it live: $(BUILD)/tetvr view share/data/bluntfin/bluntfinxyz.bin --q share/data/bluntfin/bluntfinq.bin"
 
-test: build
-	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
-	./scripts/check-example.sh
+test:
+	@./scripts/install-deps.sh test
+	@$(MAKE) --no-print-directory build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE long
 	./scripts/check-python.sh
 
-test-asan: deps
+# The ctest cases labelled long (more MPI rank counts and stress runs, the
+# ones the others cover on a small machine), run by CI after make test.
+test-long: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -L long
+
+# Without MPI (-DTETVR_MPI=OFF, build-nompi): the library, the CLI (one
+# process, threads) and their unit and regression tests, and the install.
+test-nompi:
+	@NOMPI=1 ./scripts/install-deps.sh build
+	cmake --preset nompi
+	cmake --build build-nompi -j $(JOBS) --target tetvr_cli tetvr_unit_tests tetvr_regression_tests tetvr_derived_data
+	cd build-nompi && ctest --output-on-failure -j $(JOBS) -L "unit|regression|install"
+
+test-asan:
+	@./scripts/install-deps.sh build
 	cmake --preset asan
 	cmake --build build-asan -j $(JOBS) --target tetvr_unit_tests
 	cd build-asan && ctest --output-on-failure -j $(JOBS) -L unit
 
 # The threaded and in-process-parallel unit tests under ThreadSanitizer.
-test-tsan: deps
+test-tsan:
+	@./scripts/install-deps.sh build
 	cmake --preset tsan
 	cmake --build build-tsan -j $(JOBS) --target tetvr_unit_tests
 	cd build-tsan && TSAN_OPTIONS=halt_on_error=1 ./tests/tetvr_unit_tests \
@@ -58,8 +79,10 @@ FUZZ_SECONDS ?= 1800
 fuzz: build
 	CPU_SECONDS_PER_TARGET=$(FUZZ_SECONDS) ./scripts/fuzz.sh
 
-bench: build
+bench:
+	@./scripts/install-deps.sh bench
+	@$(MAKE) --no-print-directory build
 	./bench/run_bench.sh
 
 clean:
-	rm -rf $(BUILD) build-asan build-tsan build-fuzz
+	rm -rf $(BUILD) build-nompi build-asan build-tsan build-fuzz
