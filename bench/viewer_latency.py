@@ -69,7 +69,7 @@ def main():
                               start_new_session=True)
     url = None
     for line in server.stdout:
-        m = re.search(r"at (http://127\.0\.0\.1:\d+/)", line)
+        m = re.search(r"at (http://127\.0\.0\.1:\d+/\?token=[\w-]+)", line)
         if m:
             url = m.group(1)
             break

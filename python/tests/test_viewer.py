@@ -4,8 +4,9 @@ under mpiexec -n 2); the page is used with the mouse. Checks: a non-blank
 frame arrives; dragging changes the camera and the image; moving an opacity
 point changes the image; switching the field; the saved camera and TF make
 `tetvr render` reproduce the shown full-resolution frame bit for bit; a
-reload, two tabs and a tab that vanishes; malformed messages; Ctrl-C ends
-every rank. Screenshots go to build/test-output/viewer/.
+reload, two tabs and a tab that vanishes; malformed messages; pages from
+another origin, a foreign Host (DNS rebinding) and a missing token are
+refused; Ctrl-C ends every rank. Screenshots go to build/test-output/viewer/.
 """
 import asyncio
 import io
@@ -32,6 +33,7 @@ sync_api = pytest.importorskip("playwright.sync_api")
 CHROMIUM = os.environ.get("TETVR_CHROMIUM", "/usr/bin/chromium")
 SHOTS = os.path.join(ROOT, "build", "test-output", "viewer")
 SIZE = (320, 224)
+EVIL = "evil.example"
 MPI_ENV = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1", "OMPI_MCA_rmaps_base_oversubscribe": "1"}
 
 
@@ -66,9 +68,10 @@ class Server:
             if not line:
                 break
             self.lines.append(line)
-            m = re.search(r"at (http://127\.0\.0\.1:\d+/)", line)
+            m = re.search(r"at ((http://127\.0\.0\.1:\d+/)\?token=([\w-]+))", line)
             if m:
-                self.url = m.group(1)
+                self.url, self.base, self.token = m.groups()  # the page's URL, the server's, the session's token
+                self.ws_url = f"{self.base}ws?token={self.token}"
                 return
         self.proc.kill()
         raise AssertionError("the viewer did not start:\n" + "".join(self.lines) + self.proc.stdout.read())
@@ -98,7 +101,9 @@ def browser():
         ctx = p.chromium.launch_persistent_context(
             profile, executable_path=CHROMIUM, headless=True, accept_downloads=True, viewport={"width": 940, "height": 560},
             args=["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-                  "--disable-sync", "--no-first-run", "--disable-quic"])
+                  "--disable-sync", "--no-first-run", "--disable-quic",
+                  # A rebinding attacker's name that resolves to this machine (test_foreign_pages_are_refused).
+                  f"--host-resolver-rules=MAP {EVIL} 127.0.0.1"])
         yield ctx
         ctx.close()
     shutil.rmtree(profile, ignore_errors=True)
@@ -154,6 +159,24 @@ def cli_render(mesh, ranks, field, size, camera, tf, out):
         cmd = ["mpiexec", "-n", str(ranks), *cmd]
     subprocess.run(cmd, check=True, env=dict(os.environ, **MPI_ENV), stderr=subprocess.PIPE)
     return pixels(out)
+
+
+def in_thread(coro):
+    """Runs an aiohttp client coroutine on a thread of its own (Playwright's sync API holds this thread's loop)."""
+    box = {}
+
+    def run():
+        try:
+            box["value"] = asyncio.run(coro)
+        except BaseException as e:  # re-raised below
+            box["error"] = e
+
+    t = threading.Thread(target=run)
+    t.start()
+    t.join()
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
 
 
 @pytest.mark.parametrize("ranks", [1, 2], ids=["np1", "np2"])
@@ -255,7 +278,7 @@ def test_malformed_messages_change_nothing(bluntfin, browser):
 
     async def hostile():
         async with ClientSession() as s:
-            async with s.ws_connect(server.url + "ws") as ws:
+            async with s.ws_connect(server.ws_url) as ws:
                 hello = json.loads((await ws.receive()).data)
                 assert hello["type"] == "hello"
                 for m in bad:
@@ -273,7 +296,7 @@ def test_malformed_messages_change_nothing(bluntfin, browser):
                 assert head["type"] == "frame" and head["width"] == 64
                 assert (await ws.receive()).type == WSMsgType.BINARY
             # A message over the size limit closes that socket only; one that goes away mid-render too.
-            async with s.ws_connect(server.url + "ws") as ws:
+            async with s.ws_connect(server.ws_url) as ws:
                 await ws.receive()
                 await ws.send_str(json.dumps({"type": "render", "camera": hello["camera"]}))
                 await ws.send_str("x" * (2 << 20))
@@ -281,22 +304,6 @@ def test_malformed_messages_change_nothing(bluntfin, browser):
                 assert msg.type in (WSMsgType.CLOSE, WSMsgType.CLOSED, WSMsgType.CLOSING, WSMsgType.TEXT,
                                     WSMsgType.BINARY)
         return len(errors)
-
-    def in_thread(coro):  # Playwright's sync API holds this thread's event loop
-        box = {}
-
-        def run():
-            try:
-                box["value"] = asyncio.run(coro)
-            except BaseException as e:  # re-raised below
-                box["error"] = e
-
-        t = threading.Thread(target=run)
-        t.start()
-        t.join()
-        if "error" in box:
-            raise box["error"]
-        return box["value"]
 
     try:
         assert in_thread(hostile()) == len(bad) + 1
@@ -308,5 +315,79 @@ def test_malformed_messages_change_nothing(bluntfin, browser):
         page.wait_for_function("window.tetvr.errors.length > 0")
         page.close()
     finally:
+        elapsed, code, log = server.stop()
+    assert code == 0 and "Traceback" not in log, log
+
+
+# A script a foreign page runs: opens the viewer's WebSocket (with the right token, which an
+# attacker would not even have) and reports whether anything came back.
+PROBE = """async (url) => await new Promise((done) => {
+  const ws = new WebSocket(url);
+  ws.onmessage = (e) => done("message: " + String(e.data).slice(0, 40));
+  ws.onclose = (e) => done("closed " + e.code);
+  setTimeout(() => done("timeout"), 20000);
+})"""
+
+
+def test_foreign_pages_are_refused(bluntfin, browser, tmp_path):
+    """Issue 26.2: only our origin, our Host names and the session's token get in."""
+    from aiohttp import ClientSession, WSServerHandshakeError
+
+    server = Server(bluntfin)
+    port = server.base.rsplit(":", 1)[1].strip("/")
+    (tmp_path / "index.html").write_text("<!doctype html><title>elsewhere</title><p>another site</p>")
+    other = subprocess.Popen([sys.executable, "-u", "-m", "http.server", "0", "--bind", "127.0.0.1", "--directory", str(tmp_path)],
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+    async def by_hand():
+        statuses = {}
+        async with ClientSession() as s:
+            for name, url, headers in [
+                    ("page", server.url, {}), ("no token", server.base, {}), ("wrong token", server.base + "?token=x", {}),
+                    ("foreign Host", server.url, {"Host": f"{EVIL}:{port}"}),
+                    ("foreign Host, script", server.base + "static/viewer.js", {"Host": f"{EVIL}:{port}"}),
+                    ("foreign Origin", server.url, {"Origin": f"http://{EVIL}"})]:
+                async with s.get(url, headers=headers) as r:
+                    statuses[name] = r.status
+            for name, url, kw in [("ws", server.ws_url, {}), ("ws evil origin", server.ws_url, {"origin": f"http://{EVIL}"}),
+                                  ("ws null origin", server.ws_url, {"origin": "null"}),
+                                  ("ws other port", server.ws_url, {"origin": "http://127.0.0.1:1"}),
+                                  ("ws no token", server.base + "ws", {}),
+                                  ("ws foreign Host", server.ws_url, {"headers": {"Host": f"{EVIL}:{port}"}})]:
+                try:
+                    async with s.ws_connect(url, **kw) as ws:
+                        statuses[name] = json.loads((await ws.receive()).data)["type"]
+                except WSServerHandshakeError as e:
+                    statuses[name] = e.status
+        return statuses
+
+    page = browser.new_page()
+    try:
+        got = in_thread(by_hand())
+        assert got == {"page": 200, "no token": 403, "wrong token": 403, "foreign Host": 403, "foreign Host, script": 403,
+                       "foreign Origin": 403, "ws": "hello", "ws evil origin": 403, "ws null origin": 403,
+                       "ws other port": 403, "ws no token": 403, "ws foreign Host": 403}, got
+        # In the browser: a page of another origin (another port), and one with the opaque origin "null".
+        line = other.stdout.readline()
+        other_port = re.search(r"port (\d+)", line).group(1)
+        page.goto(f"http://127.0.0.1:{other_port}/")
+        assert page.evaluate(PROBE, server.ws_url) == "closed 1006"
+        page.goto("about:blank")
+        assert page.evaluate(PROBE, server.ws_url) == "closed 1006"
+        # DNS rebinding: evil.example resolves to 127.0.0.1, but its Host is refused, the page and the socket.
+        r = page.goto(f"http://{EVIL}:{port}/?token={server.token}")
+        assert r.status == 403 and "tetvr view: refused" in page.content()
+        assert page.evaluate(PROBE, f"ws://{EVIL}:{port}/ws?token={server.token}") == "closed 1006"
+        # Our own page without its token: refused, and it says what to open.
+        r = page.goto(server.base)
+        assert r.status == 403 and "token" in page.content()
+        # With it: served.
+        page.goto(server.url)
+        wait_still(page, 0)
+        assert server.alive()
+    finally:
+        page.close()
+        other.terminate()
+        other.wait(timeout=10)
         elapsed, code, log = server.stop()
     assert code == 0 and "Traceback" not in log, log

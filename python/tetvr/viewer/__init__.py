@@ -38,7 +38,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--cell-to-point", action="store_true", help="Average cell arrays onto the points")
     p.add_argument("--merge-points", action="store_true", help="Merge coincident points")
     p.add_argument("--host", default="127.0.0.1", help="Address to listen on (default: 127.0.0.1, this machine only)")
-    p.add_argument("--port", type=int, default=0, help="Port (default: a free one)")
+    p.add_argument("--port", type=_port, default=0, help="Port (default: a free one)")
     p.add_argument("--no-browser", action="store_true", help="Do not open a browser; only print the URL")
     return p
 
@@ -55,16 +55,31 @@ def _size(text: str):
     return w, h
 
 
+def _port(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a port number") from None
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"{port} outside [0, 65535] (0: a free one)")
+    return port
+
+
 def _world():
-    """mpi4py's COMM_WORLD when started under mpiexec with more than one rank, else None."""
-    size = int(os.environ.get("OMPI_COMM_WORLD_SIZE", os.environ.get("PMI_SIZE", "1")))
-    if size <= 1:
-        return None
+    """mpi4py's COMM_WORLD when this process is one of several MPI ranks, else None.
+
+    MPI itself says how many ranks there are (whatever started them: mpiexec,
+    srun, a batch system). Without mpi4py there is one process, unless a
+    launcher's variables say there are more: then each rank would serve on
+    its own, so that is an error."""
     try:
         from mpi4py import MPI
     except ImportError:
-        raise SystemExit("tetvr view: error: under mpiexec the viewer needs mpi4py (pip install mpi4py)") from None
-    return MPI.COMM_WORLD
+        sizes = (os.environ.get(v, "") for v in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE"))
+        if any(n.isdigit() and int(n) > 1 for n in sizes):
+            raise SystemExit("tetvr view: error: under mpiexec the viewer needs mpi4py (pip install mpi4py)") from None
+        return None
+    return MPI.COMM_WORLD if MPI.COMM_WORLD.Get_size() > 1 else None
 
 
 def main(argv=None) -> int:
@@ -143,25 +158,34 @@ def serve(args, size, comm, stopping) -> int:
 async def _serve(args, size, engine, default_field, initial_tf, initial_camera) -> int:
     from aiohttp import web
 
-    from .server import Viewer, make_app
+    from .security import Access
+    from .server import make_app
+    from .session import Viewer
 
     viewer = Viewer(engine, os.path.basename(args.mesh), default_field, size or (800, 600), args.interactive_ratio,
                     initial_tf, initial_camera, args.parallel, args.view, fit=size is None)
     viewer.budget_s = args.interactive_ms / 1000.0
     loop = asyncio.get_running_loop()
-    viewer.start(loop)
-    runner = web.AppRunner(make_app(viewer), handle_signals=False, access_log=None)
+    try:  # the first tab's hello, once: a bad --tf or --camera is an error now, not on every tab
+        await viewer.call(viewer.hello)
+    except ValueError as e:
+        print(f"tetvr view: error: {e}", file=sys.stderr, flush=True)
+        await viewer.close()
+        return 2
+    access = Access(args.host)
+    runner = web.AppRunner(make_app(viewer, access), handle_signals=False, access_log=None)
     await runner.setup()
     try:
         site = web.TCPSite(runner, args.host, args.port)
         await site.start()
-    except OSError as e:
-        print(f"tetvr view: error: cannot listen on {args.host}:{args.port} ({e.strerror or e})", file=sys.stderr)
+    except (OSError, OverflowError) as e:
+        print(f"tetvr view: error: cannot listen on {args.host}:{args.port} ({getattr(e, 'strerror', None) or e})",
+              file=sys.stderr)
         await runner.cleanup()
-        viewer.stop()
+        await viewer.close()
         return 4
-    port = site._server.sockets[0].getsockname()[1]
-    url = f"http://{args.host}:{port}/"
+    access.bind(runner.addresses[0][1])
+    url = access.url()
     print(f"tetvr view: serving {args.mesh} on {engine.size} rank(s) at {url} (Ctrl-C to stop)", flush=True)
     if not args.no_browser:
         import webbrowser
@@ -173,6 +197,6 @@ async def _serve(args, size, engine, default_field, initial_tf, initial_camera) 
     await done.wait()
     print("tetvr view: stopping", flush=True)
     await runner.cleanup()
-    await loop.run_in_executor(None, viewer.stop)
+    await viewer.close()
     print(f"tetvr view: stopped after {viewer.frames} frames", flush=True)
     return 0

@@ -66,11 +66,16 @@ function setParallel(cam, on) {
 const copyCamera = (c) => JSON.parse(JSON.stringify(c));
 
 // --- size --------------------------------------------------------------------
+// Each side in [1, 4096], the area within the server's limit (hello.max_pixels).
 function renderSize() {
   const text = $("size").value.trim().toLowerCase();
   const m = /^(\d+)\s*x\s*(\d+)$/.exec(text);
-  if (m) return [Math.max(1, Math.min(4096, +m[1])), Math.max(1, Math.min(4096, +m[2]))];
-  return [Math.max(1, Math.min(4096, view.clientWidth)), Math.max(1, Math.min(4096, view.clientHeight))];
+  let [w, h] = m ? [+m[1], +m[2]] : [view.clientWidth, view.clientHeight];
+  w = Math.max(1, Math.min(4096, w));
+  h = Math.max(1, Math.min(4096, h));
+  const most = state.hello ? state.hello.max_pixels : Infinity;
+  if (w * h > most) { const s = Math.sqrt(most / (w * h)); w = Math.max(1, Math.floor(w * s)); h = Math.max(1, Math.floor(h * s)); }
+  return [w, h];
 }
 
 // --- requests ----------------------------------------------------------------
@@ -199,13 +204,30 @@ function onField(m) {
   loadTf(m.tf, m.field_info);
   changed("still");
 }
+// The session's token came in the page's URL (as `tetvr view` printed it); the
+// WebSocket presents it. wss where the page itself came over https (a proxy).
+const token = new URLSearchParams(location.search).get("token") || "";
 function connect() {
-  const ws = new WebSocket(`ws://${location.host}/ws`);
+  const scheme = location.protocol === "https:" ? "wss:" : "ws:";
+  const ws = new WebSocket(`${scheme}//${location.host}/ws?token=${encodeURIComponent(token)}`);
   ws.binaryType = "blob";
   ws.onmessage = onMessage;
-  ws.onclose = () => {
+  let opened = false;
+  ws.onopen = () => { opened = true; };
+  ws.onclose = (ev) => {
     window.tetvr.connected = false;
-    if (state.ws === ws && !state.closedByUs) { $("timing").textContent = "disconnected: reconnecting…"; setTimeout(connect, 1000); }
+    if (state.ws !== ws || state.closedByUs) return;
+    if (!opened) {  // refused at the handshake (a wrong token, too many tabs), or the server is gone
+      $("timing").textContent = "cannot connect: retrying…";
+      if (!state.refusedShown) showError("The server refused this page or is not running: open the URL that `tetvr view` printed (with its token).");
+      state.refusedShown = true;
+      setTimeout(connect, 3000);
+      return;
+    }
+    state.refusedShown = false;
+    if (ev.code === 1009) showError("A message was too large for the server; it closed the connection.");
+    $("timing").textContent = "disconnected: reconnecting…";
+    setTimeout(connect, 1000);
   };
   state.ws = ws;
   state.shownSeq = -1;
