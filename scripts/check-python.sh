@@ -13,7 +13,7 @@ venv=${VENV:-build/pyenv}
 py=${PYTHON:-python3}
 [ -x "$venv/bin/python" ] || "$py" -m venv "$venv"
 pip=("$venv/bin/pip" install -q --disable-pip-version-check)
-"${pip[@]}" numpy pytest meshio pyvista matplotlib aiohttp pillow playwright
+"${pip[@]}" numpy pytest meshio pyvista matplotlib aiohttp pillow playwright hypothesis
 # mpi4py built against this machine's Open MPI (the library tetvr links).
 "$venv/bin/python" -c "import mpi4py" 2>/dev/null || "${pip[@]}" --no-binary mpi4py mpi4py
 "${pip[@]}" .
