@@ -274,7 +274,8 @@ def test_malformed_messages_change_nothing(bluntfin, browser):
            '{"type": "render", "camera": {"position": [0,0,5], "focal_point": [0,0,0], "view_up": [0,1,0]},'
            ' "tf": {"colormap": "viridis", "opacity": [[0, 7]], "unit_distance": -1}}',
            '{"type": "render", "field": "no_such_field", "camera": {}}', '{"type": "field", "field": null}',
-           '{"type": "preset", "view": "sideways"}', '{"type": "render", "seq": "x", "camera": {}}']
+           '{"type": "preset", "view": "sideways"}', '{"type": "render", "seq": "x", "camera": {}}',
+           "[" * 50000, '{"type": "render", "camera": ' + '{"a": ' * 8000 + "1" + "}" * 8001]  # deep nesting, under 64 KiB
 
     async def hostile():
         async with ClientSession() as s:
@@ -359,6 +360,19 @@ def test_foreign_pages_are_refused(bluntfin, browser, tmp_path):
                         statuses[name] = json.loads((await ws.receive()).data)["type"]
                 except WSServerHandshakeError as e:
                     statuses[name] = e.status
+            # At most 16 tabs at once, all clients together: the 17th is refused, the 16 keep working.
+            sockets = [await s.ws_connect(server.ws_url) for _ in range(16)]
+            for ws in sockets:
+                assert json.loads((await ws.receive()).data)["type"] == "hello"
+            try:
+                async with s.ws_connect(server.ws_url):
+                    statuses["17th tab"] = "accepted"
+            except WSServerHandshakeError as e:
+                statuses["17th tab"] = e.status
+            await sockets[0].send_str('{"type": "nonsense"}')
+            statuses["16th tab answers"] = json.loads((await sockets[0].receive()).data)["type"]
+            for ws in sockets:
+                await ws.close()
         return statuses
 
     page = browser.new_page()
@@ -366,7 +380,8 @@ def test_foreign_pages_are_refused(bluntfin, browser, tmp_path):
         got = in_thread(by_hand())
         assert got == {"page": 200, "no token": 403, "wrong token": 403, "foreign Host": 403, "foreign Host, script": 403,
                        "foreign Origin": 403, "ws": "hello", "ws evil origin": 403, "ws null origin": 403,
-                       "ws other port": 403, "ws no token": 403, "ws foreign Host": 403}, got
+                       "ws other port": 403, "ws no token": 403, "ws foreign Host": 403, "17th tab": 503,
+                       "16th tab answers": "error"}, got
         # In the browser: a page of another origin (another port), and one with the opaque origin "null".
         line = other.stdout.readline()
         other_port = re.search(r"port (\d+)", line).group(1)
