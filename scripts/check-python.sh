@@ -19,7 +19,7 @@ venv=${VENV:-build/pyenv}
 py=${PYTHON:-python3}
 [ -x "$venv/bin/python" ] || "$py" -m venv "$venv"
 pip=("$venv/bin/pip" install -q --disable-pip-version-check)
-"${pip[@]}" numpy pytest meshio pyvista matplotlib aiohttp pillow playwright build
+"${pip[@]}" numpy pytest meshio pyvista matplotlib aiohttp pillow playwright build hypothesis
 # mpi4py built against this machine's Open MPI (the library tetvr links);
 # without MPI the extension builds without it and the mpi4py checks skip.
 if command -v mpicc >/dev/null; then
