@@ -20,7 +20,8 @@ __all__ = ["main", "serve"]
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="tetvr view", description="Interactive volume rendering in the browser: "
                                 "drag to orbit, wheel to zoom, shift- or right-drag to pan, double-click to reset.")
-    p.add_argument("mesh", help="Mesh file (.vtk, .vtu, .pvtu, .off)")
+    p.add_argument("mesh", help="Mesh file (.vtk, .vtu, .pvtu, .off, or a PLOT3D grid with --q)")
+    p.add_argument("--q", help="PLOT3D solution file of a PLOT3D grid")
     p.add_argument("--field", help="Point or cell array shown first (default: the first point array)")
     p.add_argument("--fields", help="Arrays the page offers, comma-separated (default: all)")
     p.add_argument("--tf", help="Initial transfer function JSON (tetvr or ParaView preset format)")
@@ -37,6 +38,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, help="Threads per rank (default: the CPUs this process may run on)")
     p.add_argument("--cell-to-point", action="store_true", help="Average cell arrays onto the points")
     p.add_argument("--merge-points", action="store_true", help="Merge coincident points")
+    p.add_argument("--split-cells", action="store_true",
+                   help="Split hexahedra, voxels, wedges and pyramids into tetrahedra (default: their own interpolation)")
     p.add_argument("--host", default="127.0.0.1", help="Address to listen on (default: 127.0.0.1, this machine only)")
     p.add_argument("--port", type=_port, default=0, help="Port (default: a free one)")
     p.add_argument("--no-browser", action="store_true", help="Do not open a browser; only print the URL")
@@ -125,7 +128,7 @@ def serve(args, size, comm, stopping) -> int:
     initial_tf = initial_camera = None
     if rank == 0:
         try:
-            mesh = read(args.mesh, args.field)
+            mesh = read(args.mesh, args.field, q=args.q)
             if args.tf:
                 with open(args.tf) as f:
                     initial_tf = json.load(f)
@@ -143,7 +146,7 @@ def serve(args, size, comm, stopping) -> int:
         return 2
     fields = [f for f in args.fields.split(",") if f] if args.fields else None
     engine = Engine(mesh, comm, threads=args.threads, cell_to_point=args.cell_to_point,
-                    merge_points=args.merge_points, fields=fields)
+                    merge_points=args.merge_points, fields=fields, split_cells=args.split_cells)
     if rank != 0:
         engine.follow(stopping.is_set)
         return 0
