@@ -62,6 +62,9 @@ void addSimulate(CLI::App& app) {
     ScaleModel model(mesh, cam, tf, W, H);
     std::printf("%s: %zu cells, view %s, %dx%d: %llu segments per frame\n", o->mesh.c_str(), mesh.cells.size(),
                 o->view.c_str(), W, H, (unsigned long long)model.totalSegments());
+    if (model.nativeCells())
+      std::printf("  of which hexahedra, voxels, wedges and pyramids: %llu cells, %llu segments\n",
+                  (unsigned long long)model.nativeCells(), (unsigned long long)model.nativeSegments());
     std::printf("%8s %7s %-9s %6s %12s %12s %14s %14s %12s %9s %12s %11s\n", "ranks", "threads", "interleave", "depth",
                 "scan imbal.", "merge imbal.", "MB sent/rank", "max MB sent", "msgs/rank", "band rows",
                 "thread imbal.", "set-ups +%");

@@ -49,6 +49,9 @@ class ScaleModel {
   // threads > 1: the bands of RenderOptions::bandRowsFor (bandRows 0) or of bandRows rows.
   ModelResult predict(int ranks, Interleave interleave, int depth, int threads = 1, int bandRows = 0) const;
   uint64_t totalSegments() const { return m_pixel.size(); }
+  // Of the cells and segments, those of hexahedra, voxels, wedges and pyramids.
+  uint64_t nativeCells() const { return m_nativeCells; }
+  uint64_t nativeSegments() const { return m_nativeSegments; }
 
  private:
   int m_W, m_H;
@@ -58,6 +61,7 @@ class ScaleModel {
   // Per cell: the rows of its screen box, kCulled (none) or kClipped (every thread clips it).
   static constexpr int32_t kCulled = -1, kClipped = -2;
   std::vector<int32_t> m_rowLo, m_rowHi;
+  uint64_t m_nativeCells = 0, m_nativeSegments = 0;
 };
 
 }  // namespace tetvr

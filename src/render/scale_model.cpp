@@ -47,6 +47,7 @@ ScaleModel::ScaleModel(const TetMesh& mesh, const Camera& camera, const Transfer
     render::scanConvertMeshCell(fc, mesh, uint32_t(i), mesh.cellScalars.empty() ? nullptr : mesh.cellScalars.data(), {},
                                 sink, k, scratch);
   }
+  m_nativeCells = k.nativeCells, m_nativeSegments = k.nativeSegments;
 }
 
 ModelResult ScaleModel::predict(int P, Interleave mode, int depth, int threads, int bandRows) const {
