@@ -30,7 +30,8 @@ set(TEST_DEFS TETVR_DATA="${TETVR_DATA_DIR}"
               TETVR_DERIVED_DATA="${TETVR_DERIVED_DIR}"
               TETVR_TEST_OUTPUT="${CMAKE_CURRENT_BINARY_DIR}/output"
               TETVR_CLI="$<TARGET_FILE:tetvr_cli>"
-              TETVR_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+              TETVR_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+              TETVR_SHARE="${PROJECT_SOURCE_DIR}/share")
 
 # The independent float64 reference integrator, for the tests only.
 add_library(tetvr_reference STATIC reference/reference_integrator.cpp reference/cell_reference.cpp)

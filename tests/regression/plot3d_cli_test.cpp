@@ -15,7 +15,7 @@
 
 namespace {
 
-const std::string kBluntFin = std::string(TETVR_TEST_DATA) + "/../../share/data/bluntfin/";
+const std::string kBluntFin = std::string(TETVR_SHARE) + "/data/bluntfin/";
 
 struct Run {
   int code;
@@ -78,8 +78,8 @@ TEST(Plot3dCli, RenderMatchesHexahedraWrittenIndependently) {
   const std::string ref = tetvr::test::outputPath("bluntfin_hex.vtk");
   std::ofstream(ref, std::ios::binary) << bluntFinHexVtk();
   const std::string a = tetvr::test::outputPath("p3d_direct.npy"), b = tetvr::test::outputPath("p3d_ref.npy");
-  const std::string common = " --tf " + kBluntFin + "../../bluntfin_tf.json --camera " + kBluntFin +
-                             "../../bluntfin_camera.json --size 160x100 --out '' --no-table --raw ";
+  const std::string common = " --tf " + std::string(TETVR_SHARE) + "/bluntfin_tf.json --camera " + std::string(TETVR_SHARE) +
+                             "/bluntfin_camera.json --size 160x100 --out '' --no-table --raw ";
   auto r1 = run("render " + kBluntFin + "bluntfinxyz.bin --q " + kBluntFin + "bluntfinq.bin --field density" + common + a);
   ASSERT_EQ(r1.code, 0) << r1.out;
   auto r2 = run("render " + ref + " --field density" + common + b);

@@ -20,7 +20,7 @@ using namespace tetvr;
 
 namespace {
 
-const std::string kBluntFin = std::string(TETVR_TEST_DATA) + "/../../share/data/bluntfin/";
+const std::string kBluntFin = std::string(TETVR_SHARE) + "/data/bluntfin/";
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
