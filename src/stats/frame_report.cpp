@@ -21,7 +21,9 @@ const Field kCounters[] = {{"cells_projected", &FrameStats::cells},     {"cells_
                            {"segments_dropped", &FrameStats::dropped},    {"runs_composited", &FrameStats::composited},
                            {"messages_sent", &FrameStats::messagesSent},  {"bytes_sent", &FrameStats::bytesSent},
                            {"blocked_sends", &FrameStats::blockedSends},  {"peak_unmerged_runs", &FrameStats::peakRuns},
-                           {"peak_memory_bytes", &FrameStats::peakMemoryBytes}};
+                           {"peak_memory_bytes", &FrameStats::peakMemoryBytes},
+                           {"native_cells_projected", &FrameStats::nativeCells},
+                           {"native_segments_generated", &FrameStats::nativeSegments}};
 constexpr int kNumCounters = int(sizeof(kCounters) / sizeof(kCounters[0]));
 static_assert(kNumCounters + 11 + 1 <= kPackedFrameStats, "packing space");
 }  // namespace
