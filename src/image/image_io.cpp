@@ -9,6 +9,7 @@
 #include <fstream>
 #include <memory>
 
+#include "io/input_file.hpp"
 #include "io/output_file.hpp"
 #include "tetvr/image.hpp"
 #include "tetvr/types.hpp"
@@ -72,27 +73,30 @@ void writeNpy(const std::string& path, const Image& img) {
 }
 
 Image readNpy(const std::string& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw InputError(path + ": cannot open NPY file");
+  io::InputFile in(path, "NPY file");  // a regular file only (io/input_file.hpp)
   // Every size in the header is checked against the bytes the file holds
   // before anything is allocated.
-  const uint64_t fileSize = uint64_t(std::max<std::streamoff>(0, in.tellg()));
-  in.seekg(0);
+  const uint64_t fileSize = in.size();
+  if (fileSize < 10) throw InputError(path + ": not an NPY file");
   char magic[8];
-  in.read(magic, 8);
-  if (!in || std::memcmp(magic, "\x93NUMPY", 6) != 0) throw InputError(path + ": not an NPY file");
+  in.readAt(0, magic, 8);
+  if (std::memcmp(magic, "\x93NUMPY", 6) != 0) throw InputError(path + ": not an NPY file");
   uint32_t hl = 0;
+  uint64_t at = 10;
   if (magic[6] == 1) {
     uint16_t s;
-    in.read(reinterpret_cast<char*>(&s), 2);
+    in.readAt(8, &s, 2);
     hl = s;
   } else {
-    in.read(reinterpret_cast<char*>(&hl), 4);
+    if (fileSize < 12) throw InputError(path + ": truncated NPY header");
+    in.readAt(8, &hl, 4);
+    at = 12;
   }
   if (hl > fileSize) throw InputError(path + ": NPY header of " + std::to_string(hl) + " bytes in a file of " + std::to_string(fileSize));
+  if (hl > fileSize - at) throw InputError(path + ": truncated NPY header");
   std::string header(hl, '\0');
-  in.read(header.data(), hl);
-  if (!in) throw InputError(path + ": truncated NPY header");
+  in.readAt(at, header.data(), hl);
+  at += hl;
   if (header.find("'<f4'") == std::string::npos) throw InputError(path + ": NPY dtype must be little-endian float32");
   if (header.find("'fortran_order': True") != std::string::npos) throw InputError(path + ": Fortran-ordered NPY not supported");
   auto sp = header.find("'shape':");
@@ -111,13 +115,12 @@ Image readNpy(const std::string& path) {
   }
   if (dims.size() != 3 || dims[2] != 4 || dims[0] <= 0 || dims[1] <= 0 || dims[0] > 65536 || dims[1] > 65536)
     throw InputError(path + ": NPY shape must be (H, W, 4)");
-  const uint64_t bytes = uint64_t(dims[0]) * uint64_t(dims[1]) * 16, at = uint64_t(in.tellg());
+  const uint64_t bytes = uint64_t(dims[0]) * uint64_t(dims[1]) * 16;
   if (bytes > fileSize - std::min(fileSize, at))
     throw InputError(path + ": NPY shape (" + std::to_string(dims[0]) + ", " + std::to_string(dims[1]) +
                      ", 4) needs " + std::to_string(bytes) + " bytes, the file holds " + std::to_string(fileSize - std::min(fileSize, at)));
   Image img{int(dims[1]), int(dims[0])};
-  in.read(reinterpret_cast<char*>(img.rgba.data()), std::streamsize(img.rgba.size() * 4));
-  if (!in) throw InputError(path + ": NPY data truncated");
+  in.readAt(at, img.rgba.data(), img.rgba.size() * 4);
   return img;
 }
 

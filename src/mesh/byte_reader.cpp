@@ -6,15 +6,11 @@
 #include <fstream>
 #include <sstream>
 
+#include "io/input_file.hpp"
+
 namespace tetvr::mesh {
 
-std::string readFileBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open file (" + std::strerror(errno) + ")");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string readFileBytes(const std::string& path) { return io::readInputFile(path); }
 
 void ByteReader::fail(const std::string& what) const {
   throw InputError(m_path + ": byte " + std::to_string(m_pos) + ": " + what);

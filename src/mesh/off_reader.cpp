@@ -1,12 +1,13 @@
 // Classic tetrahedral .off: "nverts ntets", then "x y z s" per vertex, then four
 // 0-based node indices per tet (an optional leading "4" per tet is accepted).
+#include "io/input_file.hpp"
 #include "mesh/byte_reader.hpp"
 #include "tetvr/mesh.hpp"
 
 namespace tetvr {
 
 UnstructuredGrid readOff(const std::string& path) {
-  mesh::ByteReader in(path, mesh::readFileBytes(path));
+  mesh::ByteReader in(path, io::readInputFile(path, "OFF file"));
   auto first = in.token();
   if (first == "OFF" || first == "TOFF") first = in.token();  // tolerate a magic word
   if (first.empty()) in.fail("empty file: expected 'nverts ntets'");

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "io/input_file.hpp"
 #include "mesh/byte_reader.hpp"
 #include "tetvr/mesh.hpp"
 
@@ -42,7 +43,7 @@ T loadBigEndian(const char* p) {
 
 class LegacyParser {
  public:
-  LegacyParser(const std::string& path) : m_in(path, mesh::readFileBytes(path)) {}
+  LegacyParser(const std::string& path) : m_in(path, io::readInputFile(path, "legacy VTK file")) {}
 
   UnstructuredGrid parse() {
     UnstructuredGrid g;

@@ -9,6 +9,7 @@
 #include <charconv>
 #include <cstring>
 
+#include "io/input_file.hpp"
 #include "mesh/byte_reader.hpp"
 #include "tetvr/mesh.hpp"
 
@@ -70,7 +71,7 @@ class VtuParser {
 
   // Pieces [first, first + count) only (count < 0: all); `pieces` gets how many the file has.
   UnstructuredGrid parse(int first = 0, int count = -1, int* pieces = nullptr) {
-    std::string text = mesh::readFileBytes(m_path);
+    std::string text = io::readInputFile(m_path, "VTU file");
     // Raw appended data is not XML: cut it out before parsing.
     size_t app = text.find("<AppendedData");
     if (app != std::string::npos) {
