@@ -1,7 +1,9 @@
 // libFuzzer harnesses for every reader and parser (docs/testing: `make
 // fuzz-smoke`, `make fuzz`). One source, one executable per target
 // (TETVR_FUZZ_TARGET): the bytes are written to a file with the reader's
-// extension (the readers take paths) or parsed as text. Input errors
+// extension (the readers take paths) or parsed as text; for pvtu and pvd they
+// hold an index and the files it lists (multi_file_input.hpp), read as
+// `tetvr render` and `tetvr info` read them. Input errors
 // (InputError, IoError, MemoryError) are the expected outcome of bad bytes;
 // anything else (a crash, a sanitizer report, another exception) is a finding.
 #include <unistd.h>
@@ -10,6 +12,7 @@
 #include <cstdio>
 #include <string>
 
+#include "multi_file_input.hpp"
 #include "tetvr/camera.hpp"
 #include "tetvr/image.hpp"
 #include "tetvr/mesh.hpp"
@@ -50,9 +53,9 @@ void run(const uint8_t* data, size_t size) {
     auto g = readOff(toFile(data, size, ".off"));
     tetrahedralize(g, {});
   } else if (target == "pvtu") {
-    readPvtuIndex(toFile(data, size, ".pvtu"));
+    fuzz::readPvtuSet(fuzz::unpackFiles(text, scratch("_set"), "index.pvtu"));
   } else if (target == "pvd") {
-    readPvdFiles(toFile(data, size, ".pvd"));
+    fuzz::readPvdSet(fuzz::unpackFiles(text, scratch("_set"), "series.pvd"));
   } else if (target == "camera") {
     parseCamera(text, "camera.json");
   } else if (target == "tf") {

@@ -90,15 +90,20 @@ UnstructuredGrid readVtuPieces(const std::string& path, int first, int count, in
 // A parallel VTU (.pvtu): its piece files (paths relative to the .pvtu made
 // absolute) and the point and cell arrays it declares.
 struct PvtuIndex {
-  std::vector<std::string> pieces;
+  std::vector<std::string> pieces;  // each file once (a piece listed twice is an error)
   std::vector<std::string> pointArrays, cellArrays;
+  std::vector<int> pointComponents, cellComponents;  // NumberOfComponents of each (default 1)
   std::string globalIds;  // the point array PPointData names as GlobalIds, if any
 };
 PvtuIndex readPvtuIndex(const std::string& path);
-// All pieces of a .pvtu as one grid (one process); points with the same
-// global id (the pieces' shared points) become one, in global id order.
+// All pieces of a .pvtu as one grid (one process), with the checks the
+// collective reader (readMeshShare) applies (docs/formats.md); points with
+// the same global id (the pieces' shared points, which must coincide) become
+// one, in global id order.
 UnstructuredGrid readPvtu(const std::string& path);
-// A .pvd collection's files in time-step order (paths made absolute).
+// A .pvd collection's files in time-step order (paths made absolute): a
+// non-numeric, NaN or infinite timestep is an error, unsorted ones are
+// sorted (as ParaView does), two data sets at one time step are an error.
 std::vector<std::string> readPvdFiles(const std::string& path);
 
 // Writes any grid as VTK XML (.vtu, appended raw, zlib), every array in
@@ -112,6 +117,8 @@ void writeGridVtu(const std::string& path, const UnstructuredGrid& grid, const s
 // cells, the points they use, every array, and the points' global ids.
 enum class SplitMode { Slabs, RoundRobin };
 void writePvtu(const std::string& pvtuPath, const UnstructuredGrid& grid, int pieces, SplitMode mode);
+// The piece files writePvtu writes beside `pvtuPath` (NAME_<i>.vtu).
+std::vector<std::string> pvtuPieceFiles(const std::string& pvtuPath, int pieces);
 
 // Splits every 3D cell into tetrahedra conformingly, picks the scalar, merges
 // points if asked, skips zero-volume tets and re-orients inverted ones.

@@ -42,4 +42,35 @@ MeshShare readMeshShare(const std::string& path, const ReadOptions& options, Tra
 // its data sets in time-step order.
 std::vector<std::string> seriesFiles(const std::vector<std::string>& args);
 
+// Every file reading `paths` opens: each path, a .pvd's data sets and a
+// .pvtu's pieces (for the outputs' overwrite check, tetvr/output_guard.hpp).
+// An index that cannot be read adds only itself (its reader reports why).
+std::vector<std::string> inputFilesOf(const std::vector<std::string>& paths);
+
+// The steps of a time series read one after another (collective). The first
+// fixes the field (the one asked for, else the one it resolved to) and the
+// mesh; each later step is read with that field (a step lacking it is an
+// error naming the step and the field) and must hold the same mesh as the
+// first on every rank: the same pieces, point count, coordinates, global ids
+// and cells, since its values are applied to the renderer's mesh by point
+// index (docs/formats.md). Otherwise: a SharedInputError naming both steps
+// and what differs.
+class SeriesReader {
+ public:
+  SeriesReader(ReadOptions options, Transport& transport) : m_options(std::move(options)), m_t(transport) {}
+  MeshShare read(const std::string& path);
+  size_t steps() const { return m_steps; }
+
+ private:
+  struct Shape {
+    uint64_t pieces = 0, nodes = 0, cells = 0, points = 0, connectivity = 0, ids = 0;
+  };
+  static Shape shapeOf(const MeshShare& s);
+  ReadOptions m_options;
+  Transport& m_t;
+  std::string m_first;
+  Shape m_shape;
+  size_t m_steps = 0;
+};
+
 }  // namespace tetvr

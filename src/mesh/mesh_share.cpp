@@ -3,6 +3,10 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdlib>
+#include <cstring>
+
+#include "mesh/pvtu_piece.hpp"
 
 namespace tetvr {
 
@@ -63,18 +67,12 @@ void canonicalPointOrder(UnstructuredGrid& g, std::vector<uint64_t>* ids) {
   }
 }
 
-// Every point array of a piece as the .pvtu declares them.
-void checkArrays(const UnstructuredGrid& g, const PvtuIndex& idx, const std::string& pvtu) {
-  auto has = [](const std::vector<DataArray>& set, const std::string& n) {
-    return std::any_of(set.begin(), set.end(), [&](const DataArray& a) { return a.name == n; });
-  };
-  for (auto& n : idx.pointArrays)
-    if (!has(g.pointData, n)) throw InputError(g.source + ": lacks point array '" + n + "' that " + pvtu + " declares");
-  for (auto& n : idx.cellArrays)
-    if (!has(g.cellData, n)) throw InputError(g.source + ": lacks cell array '" + n + "' that " + pvtu + " declares");
-}
+// An error every rank raises together (each then exits cleanly; the CLI
+// prints it once).
+[[noreturn]] void sharedFail(const std::string& what) { throw SharedInputError(what); }
 
-// Reads this rank's pieces of a .pvtu or a multi-piece .vtu.
+// Reads this rank's pieces of a .pvtu or a multi-piece .vtu, with the checks
+// of mesh/pvtu_piece.hpp (the same as readPvtu's), across the ranks too.
 void readPieces(MeshShare& share, const std::string& path, const ReadOptions& options, Transport& t) {
   const int P = t.size(), me = t.rank();
   PvtuIndex idx;
@@ -93,81 +91,135 @@ void readPieces(MeshShare& share, const std::string& path, const ReadOptions& op
   total = int(n);
   if (pvtu) {
     std::string packed;
-    if (me == 0)
+    if (me == 0) {
       for (auto& s : idx.pieces) packed += s + '\n';
+      for (size_t i = 0; i < idx.pointArrays.size(); ++i) packed += "p" + std::to_string(idx.pointComponents[i]) + " " + idx.pointArrays[i] + '\n';
+      for (size_t i = 0; i < idx.cellArrays.size(); ++i) packed += "c" + std::to_string(idx.cellComponents[i]) + " " + idx.cellArrays[i] + '\n';
+    }
     packed = t.broadcastString(packed, 0);
-    idx.pieces.clear();
-    for (size_t a = 0, b; (b = packed.find('\n', a)) != std::string::npos; a = b + 1) idx.pieces.push_back(packed.substr(a, b - a));
-    idx.globalIds = t.broadcastString(idx.globalIds, 0);
-    std::string arrays;
-    for (auto& x : idx.pointArrays) arrays += "p" + x + '\n';
-    for (auto& x : idx.cellArrays) arrays += "c" + x + '\n';
-    arrays = t.broadcastString(arrays, 0);
-    idx.pointArrays.clear();
-    idx.cellArrays.clear();
-    for (size_t a = 0, b; (b = arrays.find('\n', a)) != std::string::npos; a = b + 1)
-      (arrays[a] == 'p' ? idx.pointArrays : idx.cellArrays).push_back(arrays.substr(a + 1, b - a - 1));
+    const std::string ids = t.broadcastString(idx.globalIds, 0);
+    idx = PvtuIndex{};
+    idx.globalIds = ids;
+    int line = 0;
+    for (size_t a = 0, b; (b = packed.find('\n', a)) != std::string::npos; a = b + 1, ++line) {
+      const std::string item = packed.substr(a, b - a);
+      if (line < total) {
+        idx.pieces.push_back(item);
+        continue;
+      }
+      const size_t sp = item.find(' ');
+      (item[0] == 'p' ? idx.pointArrays : idx.cellArrays).push_back(item.substr(sp + 1));
+      (item[0] == 'p' ? idx.pointComponents : idx.cellComponents).push_back(std::atoi(item.c_str() + 1));
+    }
   }
+  const std::string idName = !idx.globalIds.empty() ? idx.globalIds : "GlobalNodeIds";
+  auto pieceName = [&](uint64_t k) {
+    return pvtu ? idx.pieces[size_t(k)] : path + " (piece " + std::to_string(k) + ")";
+  };
   // Contiguous runs of pieces: rank r reads [r N / P, (r + 1) N / P).
   const int first = int(int64_t(total) * me / P), last = int(int64_t(total) * (me + 1) / P);
-  share.pieces = size_t(last - first);
+  std::vector<mesh::Piece> pieces;
+  std::vector<uint64_t> pieceIndex;
+  std::string sig, sigFrom;
   allOrFail(t, [&] {
-    std::vector<UnstructuredGrid> grids;
     if (pvtu) {
       for (int i = first; i < last; ++i) {
-        grids.push_back(readVtu(idx.pieces[size_t(i)]));
-        checkArrays(grids.back(), idx, path);
+        mesh::Piece p = mesh::readPvtuPiece(idx, size_t(i), path);
+        if (p.empty()) continue;  // an empty piece adds nothing (docs/formats.md)
+        pieces.push_back(std::move(p));
+        pieceIndex.push_back(uint64_t(i));
       }
     } else if (last > first) {
-      grids.push_back(readVtuPieces(path, first, last - first));
-    }
-    // Global point ids, when the pieces carry them: take them out of the fields.
-    const std::string idName = !idx.globalIds.empty() ? idx.globalIds : "GlobalNodeIds";
-    bool anyIds = false;
-    std::vector<std::vector<uint64_t>> ids(grids.size());
-    for (size_t k = 0; k < grids.size(); ++k) {
-      auto& pd = grids[k].pointData;
-      auto it = std::find_if(pd.begin(), pd.end(), [&](const DataArray& a) { return a.name == idName; });
-      if (it == pd.end()) continue;
-      anyIds = true;
-      for (double v : it->values) {
-        if (!(v >= 0 && v < 9.0e15) || v != double(uint64_t(v)))
-          throw InputError(grids[k].source + ": global point id " + std::to_string(v) + " is not a whole number >= 0");
-        ids[k].push_back(uint64_t(v));
+      UnstructuredGrid g = readVtuPieces(path, first, last - first);
+      if (g.pointCount() || g.cellCount()) {
+        pieces.push_back(mesh::pieceOf(std::move(g), idName));
+        pieceIndex.push_back(uint64_t(first));
       }
-      pd.erase(it);
     }
-    for (size_t k = 0; k < grids.size(); ++k)
-      if (anyIds && ids[k].empty()) throw InputError(grids[k].source + ": has no global point ids ('" + idName + "'), other pieces do");
-    share.order = anyIds ? NodeOrder::GlobalIds : NodeOrder::Coordinates;
+    for (size_t k = 0; k < pieces.size(); ++k) {
+      const std::string s = mesh::arraySignature(pieces[k].grid);
+      if (k == 0) sig = s, sigFrom = pieces[k].grid.source;
+      else mesh::checkSameArrays(sig, sigFrom, s, pieces[k].grid.source);
+      if (pieces[k].hasIds != pieces[0].hasIds)
+        throw InputError(pieces[k].grid.source + ": " + (pieces[k].hasIds ? "carries" : "lacks") + " global point ids ('" +
+                         idName + "'), " + pieces[0].grid.source + " " + (pieces[k].hasIds ? "does not" : "does"));
+    }
+  });
+  share.pieces = pieces.size();
+  // Every rank's pieces have the arrays of the first rank with pieces.
+  double who = pieces.empty() ? double(P) : double(me);
+  t.allreduceMin(std::span<double>(&who, 1));
+  if (who >= P) sharedFail(path + ": every piece is empty: the mesh has no points and no cells");
+  const int owner = int(who);
+  const std::string sig0 = t.broadcastString(sig, owner), from0 = t.broadcastString(sigFrom, owner);
+  allOrFail(t, [&] {
+    if (!pieces.empty()) mesh::checkSameArrays(sig0, from0, sig, sigFrom);
+  });
+  double idsAgree[2] = {!pieces.empty() && pieces[0].hasIds ? 1.0 : 0.0, !pieces.empty() && !pieces[0].hasIds ? 1.0 : 0.0};
+  t.allreduceMax(idsAgree);
+  if (idsAgree[0] > 0 && idsAgree[1] > 0) sharedFail(path + ": some pieces carry global point ids ('" + idName + "'), others do not");
+  const bool anyIds = idsAgree[0] > 0;
+  share.order = anyIds ? NodeOrder::GlobalIds : NodeOrder::Coordinates;
+  // Equal ids must name coinciding points, whichever ranks read them: each
+  // id is checked by rank id mod P.
+  if (anyIds) {
+    std::vector<std::vector<std::byte>> out(static_cast<size_t>(P));
+    {
+      std::vector<std::vector<mesh::IdRecord>> byRank(static_cast<size_t>(P));
+      std::vector<mesh::IdRecord> mine;
+      for (size_t k = 0; k < pieces.size(); ++k) mesh::appendIdRecords(pieces[k], pieceIndex[k], mine);
+      for (const mesh::IdRecord& r : mine) byRank[size_t(r.id % uint64_t(P))].push_back(r);
+      for (int d = 0; d < P; ++d) {
+        const auto* b = reinterpret_cast<const std::byte*>(byRank[size_t(d)].data());
+        out[size_t(d)].assign(b, b + byRank[size_t(d)].size() * sizeof(mesh::IdRecord));
+      }
+    }
+    std::vector<size_t> sizes;
+    const std::vector<std::byte> in = P > 1 ? t.allToAll(out, &sizes) : out[0];
+    out.clear();
+    std::vector<mesh::IdRecord> rec(in.size() / sizeof(mesh::IdRecord));
+    if (!rec.empty()) std::memcpy(rec.data(), in.data(), rec.size() * sizeof(mesh::IdRecord));
+    allOrFail(t, [&] { mesh::checkGlobalIds(rec, pieceName); });
+  }
+  // The field: the one asked for, else the index's first (or the first
+  // array of the first rank's first piece), the same on every rank.
+  TetrahedralizeOptions topt = options.tetrahedralize;
+  if (topt.field.empty()) {
+    std::string f = mesh::defaultField(pvtu ? &idx : nullptr, pieces.empty() ? nullptr : &pieces[0].grid);
+    topt.field = t.broadcastString(f, owner);
+  }
+  allOrFail(t, [&] {
     // One TetMesh of this rank's pieces.
-    for (size_t k = 0; k < grids.size(); ++k) {
-      canonicalPointOrder(grids[k], anyIds ? &ids[k] : nullptr);
+    for (size_t k = 0; k < pieces.size(); ++k) {
+      UnstructuredGrid& g = pieces[k].grid;
+      canonicalPointOrder(g, anyIds ? &pieces[k].ids : nullptr);
       TetrahedralizeReport rep;
-      appendMesh(share.mesh, tetrahedralize(grids[k], options.tetrahedralize, &rep));
-      if (anyIds) share.globalIds.insert(share.globalIds.end(), ids[k].begin(), ids[k].end());
+      if (g.cellCount() == 0) {
+        g.validate();  // points alone: nothing to draw
+        rep.field = topt.field;
+      } else {
+        appendMesh(share.mesh, tetrahedralize(g, topt, &rep));
+      }
+      if (share.mesh.field.empty()) share.mesh.field = rep.field;
+      if (anyIds && g.cellCount() > 0) share.globalIds.insert(share.globalIds.end(), pieces[k].ids.begin(), pieces[k].ids.end());
       if (k == 0) {
         share.report = rep;
       } else {
         share.report.inputCells += rep.inputCells, share.report.tets += rep.tets;
         share.report.zeroVolume += rep.zeroVolume, share.report.inverted += rep.inverted;
         share.report.lowerDimensional += rep.lowerDimensional, share.report.mergedPoints += rep.mergedPoints;
+        for (auto [type, count] : rep.cellTypes) share.report.cellTypes[type] += count;
+        if (!rep.field.empty()) share.report.field = rep.field, share.report.fieldFromCells = rep.fieldFromCells,
+                                share.report.cellToPoint = rep.cellToPoint, share.report.fieldIsMagnitude = rep.fieldIsMagnitude;
       }
-      if (options.keepGrids) share.grids.push_back(std::move(grids[k]));
+      if (options.keepGrids) share.grids.push_back(std::move(g));
     }
   });
   // The ranks agree on the field (its name from the first rank with pieces).
-  double who = share.pieces ? double(me) : double(P);
-  t.allreduceMin(std::span<double>(&who, 1));
-  if (who < P) {
-    const std::string field = t.broadcastString(share.mesh.field, int(who));
-    if (share.pieces && field != share.mesh.field)
-      throw InputError(path + ": pieces disagree on the field: '" + field + "' on rank " + std::to_string(int(who)) +
-                       ", '" + share.mesh.field + "' on rank " + std::to_string(me));
-    share.mesh.field = field;
-  }
-  if (t.any(share.pieces && share.order == NodeOrder::GlobalIds) && t.any(share.pieces && share.order != NodeOrder::GlobalIds))
-    throw InputError(path + ": some pieces carry global point ids, others do not");
+  const std::string field = t.broadcastString(share.mesh.field, owner);
+  if (t.any(share.pieces && field != share.mesh.field))
+    sharedFail(path + ": pieces disagree on the field ('" + field + "' on rank " + std::to_string(owner) + ")");
+  share.mesh.field = field;
   share.distribution = Distribution::AsGiven;
 }
 
@@ -185,6 +237,89 @@ std::vector<std::string> seriesFiles(const std::vector<std::string>& args) {
   }
   if (out.empty()) throw InputError("no mesh file given");
   return out;
+}
+
+std::vector<std::string> inputFilesOf(const std::vector<std::string>& paths) {
+  std::vector<std::string> out;
+  for (const std::string& p : paths) {
+    out.push_back(p);
+    try {
+      if (endsWith(p, ".pvd")) {
+        const std::vector<std::string> steps = readPvdFiles(p);
+        for (const std::string& f : inputFilesOf(steps)) out.push_back(f);
+      } else if (endsWith(p, ".pvtu")) {
+        for (const std::string& f : readPvtuIndex(p).pieces) out.push_back(f);
+      }
+    } catch (const InputError&) {
+    } catch (const IoError&) {
+    }
+  }
+  return out;
+}
+
+namespace {
+// FNV-1a over bytes: a fingerprint, not a security hash.
+uint64_t fnv(uint64_t h, const void* data, size_t bytes) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < bytes; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+constexpr uint64_t kFnvBasis = 14695981039346656037ull;
+}  // namespace
+
+SeriesReader::Shape SeriesReader::shapeOf(const MeshShare& s) {
+  Shape k;
+  k.pieces = s.pieces;
+  k.nodes = s.mesh.nodes.size();
+  k.cells = s.mesh.cells.size();
+  uint64_t h = kFnvBasis;
+  for (const Node& n : s.mesh.nodes) {
+    const float xyz[3] = {n.x, n.y, n.z};
+    h = fnv(h, xyz, sizeof xyz);
+  }
+  k.points = h;
+  k.connectivity = fnv(kFnvBasis, s.mesh.cells.data(), s.mesh.cells.size() * sizeof(Cell));
+  k.ids = fnv(kFnvBasis, s.globalIds.data(), s.globalIds.size() * sizeof(uint64_t));
+  return k;
+}
+
+MeshShare SeriesReader::read(const std::string& path) {
+  const size_t step = m_steps;
+  MeshShare share;
+  try {
+    share = readMeshShare(path, m_options, m_t);
+  } catch (const InputError& e) {
+    if (step == 0) throw;
+    const std::string what = "time step " + std::to_string(step) + " of the series: " + e.what();
+    if (dynamic_cast<const SharedError*>(&e)) throw SharedInputError(what);
+    throw InputError(what);
+  }
+  ++m_steps;
+  if (step == 0) {
+    m_first = path;
+    m_shape = shapeOf(share);
+    if (m_options.tetrahedralize.field.empty()) m_options.tetrahedralize.field = share.mesh.field;
+    return share;
+  }
+  const Shape k = shapeOf(share);
+  std::string why;
+  if (k.pieces != m_shape.pieces) why = std::to_string(k.pieces) + " pieces here, " + std::to_string(m_shape.pieces) + " in the first step";
+  else if (k.nodes != m_shape.nodes) why = std::to_string(k.nodes) + " points here, " + std::to_string(m_shape.nodes) + " in the first step";
+  else if (k.cells != m_shape.cells) why = std::to_string(k.cells) + " tetrahedra here, " + std::to_string(m_shape.cells) + " in the first step";
+  else if (k.points != m_shape.points) why = "its points are moved or in another order";
+  else if (k.ids != m_shape.ids) why = "its global point ids differ";
+  else if (k.connectivity != m_shape.connectivity) why = "its cells differ (other points, another order)";
+  // Every rank's verdict; the first rank's reason is every rank's message.
+  double bad = why.empty() ? double(m_t.size()) : double(m_t.rank());
+  m_t.allreduceMin(std::span<double>(&bad, 1));
+  if (bad < m_t.size()) {
+    const int who = int(bad);
+    const std::string reason = m_t.broadcastString(why, who);
+    throw SharedInputError(path + ": time step " + std::to_string(step) + " does not hold the mesh of the first step " +
+                           m_first + " (" + reason + (m_t.size() > 1 ? ", on rank " + std::to_string(who) : "") +
+                           "): the steps of a series give new values for one mesh");
+  }
+  return share;
 }
 
 MeshShare readMeshShare(const std::string& path, const ReadOptions& options, Transport& t) {

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "../../fuzz/multi_file_input.hpp"
 #include "tetvr/camera.hpp"
 #include "tetvr/image.hpp"
 #include "tetvr/mesh.hpp"
@@ -29,18 +30,22 @@ TEST(FuzzFindings, EachGivesACleanError) {
       std::ifstream in(path, std::ios::binary);
       std::stringstream ss;
       ss << in.rdbuf();
+      // The pvtu and pvd findings are sets of files in one (fuzz/multi_file_input.hpp):
+      // the message names one of them, in the folder they are unpacked to.
+      const fs::path set = fs::path(TETVR_TEST_OUTPUT) / ("fuzz_" + target + "_" + f.path().filename().string());
+      std::string named = f.path().filename().string();
       try {
         if (target == "vtk") tetrahedralize(readVtkLegacy(path), {});
         else if (target == "vtu") tetrahedralize(readVtu(path), {});
         else if (target == "off") tetrahedralize(readOff(path), {});
-        else if (target == "pvtu") readPvtuIndex(path);
-        else if (target == "pvd") readPvdFiles(path);
+        else if (target == "pvtu") named = set.string(), fuzz::readPvtuSet(fuzz::unpackFiles(ss.str(), set, "index.pvtu"));
+        else if (target == "pvd") named = set.string(), fuzz::readPvdSet(fuzz::unpackFiles(ss.str(), set, "series.pvd"));
         else if (target == "camera") parseCamera(ss.str(), path);
         else if (target == "tf") parseTransferFunction(ss.str(), path);
         else if (target == "npy") readNpy(path);
         else ADD_FAILURE() << "unknown fuzz target folder " << target;
       } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find(f.path().filename().string()), std::string::npos)
+        EXPECT_NE(std::string(e.what()).find(named), std::string::npos)
             << "the message names the file: " << e.what();
       } catch (const IoError&) {
       } catch (const MemoryError&) {
