@@ -100,21 +100,37 @@ nlohmann::json frameStatsJson(const FrameStats& s, int rank) {
 
 namespace tetvr::stats {
 
-std::string breakdownTable(const std::vector<std::vector<FrameStats>>& frames) {
-  if (frames.empty() || frames[0].empty()) return "";
-  const size_t P = frames[0].size();
-  std::vector<std::array<double, 12>> perRank(P, std::array<double, 12>{});
-  double wall = 0;
-  for (auto& f : frames) {
-    double fw = 0;
-    for (size_t r = 0; r < P; ++r) {
-      auto c = asArray(f[r].times);
-      for (int i = 0; i < 11; ++i) perRank[r][size_t(i)] += c[size_t(i)];
-      perRank[r][11] += f[r].seconds;
-      fw = std::max(fw, f[r].seconds);
-    }
-    wall += fw;
+void Breakdown::add(const std::vector<FrameStats>& f) {
+  if (f.empty()) return;
+  if (frames == 0) {
+    ranks = f.size();
+    threads = f[0].threads.size();
+    perRank.assign(ranks, std::array<double, 12>{});
+    perThread.assign(threads, std::array<double, 5>{});
   }
+  ++frames;
+  const size_t P = std::min(ranks, f.size());
+  double fw = 0;
+  for (size_t r = 0; r < P; ++r) {
+    auto c = asArray(f[r].times);
+    for (int i = 0; i < 11; ++i) perRank[r][size_t(i)] += c[size_t(i)];
+    perRank[r][11] += f[r].seconds;
+    fw = std::max(fw, f[r].seconds);
+    imbalanceSum += f[r].threadImbalance / double(P);
+    imbalanceMax = std::max(imbalanceMax, f[r].threadImbalance);
+    setups += double(f[r].setups), setupsAgain += double(f[r].duplicatedSetups);
+    for (size_t t = 0; t < threads && t < f[r].threads.size(); ++t) {
+      const ThreadStats& q = f[r].threads[t];
+      const double v[5] = {q.scan, q.merge, q.busy, double(q.setups), double(q.segments)};
+      for (int k = 0; k < 5; ++k) perThread[t][size_t(k)] += v[k] / double(P);
+    }
+  }
+  wall += fw;
+}
+
+std::string breakdownTable(const Breakdown& b) {
+  if (b.frames == 0 || b.ranks == 0) return "";
+  const size_t P = b.ranks;
   std::string out;
   char line[200];
   std::snprintf(line, sizeof line, "%-10s %10s %10s %10s %9s\n", "component", "min s", "mean s", "max s", "max/mean");
@@ -122,7 +138,7 @@ std::string breakdownTable(const std::vector<std::vector<FrameStats>>& frames) {
   for (int i = 0; i < 12; ++i) {
     double lo = 1e300, hi = 0, sum = 0;
     for (size_t r = 0; r < P; ++r) {
-      double v = perRank[r][size_t(i)];
+      double v = b.perRank[r][size_t(i)];
       lo = std::min(lo, v), hi = std::max(hi, v), sum += v;
     }
     double mean = sum / double(P);
@@ -132,37 +148,25 @@ std::string breakdownTable(const std::vector<std::vector<FrameStats>>& frames) {
   }
   // The threads: each one's times and work (mean over the ranks, summed over
   // the frames), the imbalance and the cells set up by more than one thread.
-  const size_t T = frames[0][0].threads.size();
+  const size_t T = b.threads;
   if (T > 1) {
-    std::vector<std::array<double, 5>> th(T, std::array<double, 5>{});
-    double imbSum = 0, imbMax = 0, setups = 0, again = 0;
-    for (auto& f : frames)
-      for (auto& r : f) {
-        imbSum += r.threadImbalance / double(frames.size() * P);
-        imbMax = std::max(imbMax, r.threadImbalance);
-        setups += double(r.setups), again += double(r.duplicatedSetups);
-        for (size_t t = 0; t < T && t < r.threads.size(); ++t) {
-          const ThreadStats& q = r.threads[t];
-          const double v[5] = {q.scan, q.merge, q.busy, double(q.setups), double(q.segments)};
-          for (int k = 0; k < 5; ++k) th[t][size_t(k)] += v[k] / double(P);
-        }
-      }
     std::snprintf(line, sizeof line, "%-10s %10s %10s %10s %12s %12s\n", "thread", "t_scvt s", "t_merge s", "busy s",
                   "cells set up", "segments");
     out += line;
     for (size_t t = 0; t < T; ++t) {
-      std::snprintf(line, sizeof line, "%-10zu %10.4f %10.4f %10.4f %12.0f %12.0f\n", t, th[t][0], th[t][1], th[t][2],
-                    th[t][3], th[t][4]);
+      const auto& th = b.perThread[t];
+      std::snprintf(line, sizeof line, "%-10zu %10.4f %10.4f %10.4f %12.0f %12.0f\n", t, th[0], th[1], th[2], th[3], th[4]);
       out += line;
     }
     std::snprintf(line, sizeof line,
                   "%zu threads per rank: imbalance (max/mean busy) %.3f mean, %.3f worst; cells set up again by another "
                   "thread: %.0f (%.2f%% of set-ups)\n",
-                  T, imbSum, imbMax, again, setups > 0 ? 100 * again / setups : 0.0);
+                  T, b.imbalanceSum / double(b.frames), b.imbalanceMax, b.setupsAgain,
+                  b.setups > 0 ? 100 * b.setupsAgain / b.setups : 0.0);
     out += line;
   }
-  std::snprintf(line, sizeof line, "%zu frame(s) on %zu rank(s): %.4f s per frame, %.2f frames/s\n", frames.size(), P,
-                wall / double(frames.size()), wall > 0 ? double(frames.size()) / wall : 0.0);
+  std::snprintf(line, sizeof line, "%zu frame(s) on %zu rank(s): %.4f s per frame, %.2f frames/s\n", b.frames, P,
+                b.wall / double(b.frames), b.wall > 0 ? double(b.frames) / b.wall : 0.0);
   out += line;
   return out;
 }

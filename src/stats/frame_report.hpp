@@ -1,6 +1,7 @@
 // Per-rank frame statistics on the wire: a flat array of doubles to gather.
 #pragma once
 #include "tetvr/renderer.hpp"
+#include "tetvr/stats.hpp"
 
 namespace tetvr::stats {
 
@@ -12,6 +13,6 @@ constexpr int kPackedPerThread = 5;
 size_t packedFrameStatsSize(size_t threads);
 void packFrameStats(const FrameStats& s, double* out);
 FrameStats unpackFrameStats(const double* in, size_t threads);
-std::string breakdownTable(const std::vector<std::vector<FrameStats>>& frames);
+std::string breakdownTable(const Breakdown& b);
 
 }  // namespace tetvr::stats
