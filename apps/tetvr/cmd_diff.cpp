@@ -4,6 +4,7 @@
 
 #include "commands.hpp"
 #include "tetvr/image.hpp"
+#include "tetvr/output_guard.hpp"
 #include "tetvr/types.hpp"
 
 namespace tetvr::cli {
@@ -21,6 +22,7 @@ void addDiff(CLI::App& app) {
   cmd->add_option("--min-psnr", o->minPsnr, "Fail if the PSNR (dB, peak 1) is below this");
   cmd->add_option("--out", o->out, "Write a difference image (PNG)");
   cmd->callback([o] {
+    OutputGuard({o->a, o->b}).check("--out", o->out);
     Image a = readNpy(o->a), b = readNpy(o->b);
     ImageDiff d = diffImages(a, b);
     std::cout << "max_abs_error " << d.maxAbs << "\nmean_abs_error " << d.meanAbs << "\npsnr_db " << d.psnr << "\n";

@@ -14,7 +14,7 @@ void addInfo(CLI::App& app) {
   auto* cmd = app.add_subcommand("info", "Describe a mesh");
   auto mesh = std::make_shared<std::string>();
   auto field = std::make_shared<std::string>();
-  cmd->add_option("mesh", *mesh, "Mesh file (.vtk, .vtu, .off)")->required();
+  cmd->add_option("mesh", *mesh, "Mesh file (.vtk, .vtu, .pvtu, .off)")->required();
   cmd->add_option("--field", *field, "Field to use for the tetrahedral summary");
   cmd->callback([mesh, field] {
     UnstructuredGrid g = readMesh(*mesh);

@@ -16,6 +16,7 @@
 #include "commands.hpp"
 #include "tetvr/mesh_share.hpp"
 #include "tetvr/mpi.hpp"
+#include "tetvr/output_guard.hpp"
 #include "tetvr/renderer.hpp"
 #include "tetvr/stats.hpp"
 
@@ -61,27 +62,6 @@ std::string flagMessage(std::string msg) {
 // A test's fault injection (tetvr::failPoint): read, distribute, frame
 // (before the second frame, the others already in it).
 void failAt(const char* stage, Transport& world) { failPoint(stage, world.rank()); }
-
-// Refuses outputs that would overwrite an input or each other (the same
-// file by any spelling of its path).
-void checkOutputs(const std::vector<std::pair<const char*, std::string>>& outputs, const std::vector<std::string>& inputs) {
-  namespace fs = std::filesystem;
-  auto canon = [](const std::string& p) {
-    std::error_code ec;
-    fs::path c = fs::weakly_canonical(fs::path(p), ec);
-    return ec ? fs::absolute(fs::path(p)).lexically_normal().string() : c.string();
-  };
-  std::vector<std::pair<const char*, std::string>> seen;
-  for (const auto& [flag, path] : outputs) {
-    if (path.empty()) continue;
-    const std::string c = canon(path);
-    for (const std::string& in : inputs)
-      if (canon(in) == c) throw InputError(std::string(flag) + " '" + path + "' is an input of this run: refusing to overwrite it");
-    for (const auto& [other, otherPath] : seen)
-      if (otherPath == c) throw InputError(std::string(flag) + " and " + other + " name the same file '" + path + "'");
-    seen.push_back({flag, c});
-  }
-}
 
 std::string frameName(const std::string& path, int frame, int frames) {
   if (frames <= 1 || path.empty()) return path;
@@ -167,6 +147,7 @@ void addRender(CLI::App& app) {
     RenderOptions ropt;
     std::vector<std::string> views, fields, steps;
     std::exception_ptr settingsError;
+    std::unique_ptr<OutputGuard> guard;
     try {
       parseSize(o->size, ropt.width, ropt.height);
       if (o->depth != -1 && o->depth < 1) throw InputError("--buffer-depth must be at least 1");
@@ -192,14 +173,26 @@ void addRender(CLI::App& app) {
       fields = splitList(o->field);
       if (fields.empty()) fields.push_back("");
       steps = seriesFiles(o->meshes);
-      checkOutputs({{"--out", o->out}, {"--raw", o->raw}, {"--stats", o->stats}},
-                   [&] {
-                     std::vector<std::string> in = steps;
-                     for (const std::string& m : o->meshes) in.push_back(m);
-                     if (!o->tf.empty()) in.push_back(o->tf);
-                     if (!o->camera.empty()) in.push_back(o->camera);
-                     return in;
-                   }());
+      if (root) {
+        // Every file the run reads (a .pvd's steps, a .pvtu's pieces) is safe
+        // from every output, numbered frame names included (checked as each
+        // frame is written, and the first frame's names here).
+        std::vector<std::string> in = inputFilesOf(o->meshes);
+        for (const std::string& f : inputFilesOf(steps)) in.push_back(f);
+        if (!o->tf.empty()) in.push_back(o->tf);
+        if (!o->camera.empty()) in.push_back(o->camera);
+        guard = std::make_unique<OutputGuard>(in);
+        const double frames = double(steps.size()) * double(fields.size()) *
+                              double(o->orbit > 0 ? size_t(o->orbit) : o->camera.empty() ? views.size() : 1);
+        // Up to 10^5 frame names up front (a refusal before any frame is
+        // written); past them, each frame's as it is written.
+        const int n = frames > 1e9 ? 2 : int(frames);
+        for (int f = 0; f < std::min(n, 100000); ++f) {
+          guard->check("--out", frameName(o->out, f, n), f == 0);
+          guard->check("--raw", frameName(o->raw, f, n), f == 0);
+        }
+        guard->check("--stats", o->stats);
+      }
     } catch (...) {
       settingsError = std::current_exception();
     }
@@ -211,7 +204,8 @@ void addRender(CLI::App& app) {
     ReadOptions rd;
     rd.tetrahedralize = TetrahedralizeOptions{fields[0], o->mergePoints, o->cellToPoint};
     rd.keepGrids = fields.size() > 1;
-    MeshShare share = readMeshShare(steps[0], rd, world);
+    SeriesReader series(rd, world);
+    MeshShare share = series.read(steps[0]);
     if (root) {
       if (share.report.fieldFromCells)
         std::cerr << "tetvr: note: cell array '" << share.report.field << "' rendered "
@@ -257,9 +251,11 @@ void addRender(CLI::App& app) {
       return o->orbit > 0 ? orbit(start, 2 * M_PI * double(c) / o->orbit) : cams[c];
     };
     const uint64_t frames64 = uint64_t(steps.size()) * fields.size() * nCams;
-    if (frames64 > uint64_t(1e9)) throw InputError(std::to_string(frames64) + " frames: more than 10^9 (--orbit, --view, --field, steps)");
+    if (frames64 > uint64_t(1e9)) throw SharedInputError(std::to_string(frames64) + " frames: more than 10^9 (--orbit, --view, --field, steps)");
     const int nFrames = int(frames64);
-    StatsRecorder rec;
+    // Without --stats no frame's details are kept (only the table's sums);
+    // with it they stream to a temporary file (memory bounded either way).
+    StatsRecorder rec(o->stats.empty() ? StatsRecorder::FrameLog::None : StatsRecorder::FrameLog::Spill);
     nlohmann::json stepJson = nlohmann::json::array();
     std::vector<TransferFunction> tfs(fields.size());
     const bool tty = root && isatty(2);
@@ -269,7 +265,7 @@ void addRender(CLI::App& app) {
       double tRead = 0, tSet = 0;
       if (s > 0) {  // a time step: new values for the same cells
         double t0 = world.wtime();
-        share = readMeshShare(steps[s], rd, world);
+        share = series.read(steps[s]);  // the same mesh, the first step's field
         tRead = world.wtime() - t0;
         t0 = world.wtime();
         renderer->setScalars(share.part());
@@ -300,6 +296,10 @@ void addRender(CLI::App& app) {
           rec.addFrame(world, st, {{"camera", cam.toJson()}, {"step", s}, {"field", renderer->field()}});
           // A write that fails on rank 0 ends every rank (none waits for the next frame).
           rootOrFail(world, [&] {
+            if (frame >= 100000) {
+              guard->check("--out", frameName(o->out, frame, nFrames), false);
+              guard->check("--raw", frameName(o->raw, frame, nFrames), false);
+            }
             if (!o->out.empty()) {
               std::vector<unsigned char> rgb = compositeRgb8(img, tf.background);
               if (o->legend)

@@ -1,11 +1,26 @@
 // tetvr split: a grid as N piece files and the .pvtu that lists them.
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <numeric>
 
+#include "io/output_file.hpp"
 #include "tetvr/mesh.hpp"
 
 namespace tetvr {
+
+std::string xmlAttribute(const std::string& s);  // (vtu_writer.cpp)
+
+std::vector<std::string> pvtuPieceFiles(const std::string& pvtuPath, int pieces) {
+  const auto slash = pvtuPath.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "" : pvtuPath.substr(0, slash + 1);
+  std::string stem = pvtuPath.substr(dir.size());
+  if (stem.size() > 5 && stem.substr(stem.size() - 5) == ".pvtu") stem.resize(stem.size() - 5);
+  std::vector<std::string> out;
+  for (int p = 0; p < pieces; ++p) out.push_back(dir + stem + "_" + std::to_string(p) + ".vtu");
+  return out;
+}
 
 void writePvtu(const std::string& pvtuPath, const UnstructuredGrid& g, int pieces, SplitMode mode) {
   if (pieces < 1) throw InputError("pieces must be at least 1");
@@ -30,10 +45,7 @@ void writePvtu(const std::string& pvtuPath, const UnstructuredGrid& g, int piece
     std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) { return key[x] < key[y]; });
     for (size_t i = 0; i < nc; ++i) pieceOf[order[i]] = int(i * size_t(pieces) / nc);
   }
-  const auto slash = pvtuPath.find_last_of('/');
-  const std::string dir = slash == std::string::npos ? "" : pvtuPath.substr(0, slash + 1);
-  std::string stem = pvtuPath.substr(dir.size());
-  if (stem.size() > 5 && stem.substr(stem.size() - 5) == ".pvtu") stem.resize(stem.size() - 5);
+  const std::vector<std::string> files = pvtuPieceFiles(pvtuPath, pieces);
   std::vector<std::string> names;
   std::vector<int64_t> local(np, -1);
   for (int p = 0; p < pieces; ++p) {
@@ -69,25 +81,29 @@ void writePvtu(const std::string& pvtuPath, const UnstructuredGrid& g, int piece
       part.cellData.push_back(std::move(d));
     }
     for (int64_t v : ids) local[size_t(v)] = -1;
-    names.push_back(stem + "_" + std::to_string(p) + ".vtu");
-    writeGridVtu(dir + names.back(), part, &ids);
+    const std::string& file = files[size_t(p)];
+    names.push_back(file.find('/') == std::string::npos ? file : file.substr(file.find_last_of('/') + 1));
+    writeGridVtu(file, part, &ids);
   }
-  std::ofstream out(pvtuPath);
-  if (!out) throw InputError(pvtuPath + ": cannot write file");
+  io::writeAtomically(pvtuPath, [&](const std::string& target) {
+  std::ofstream out(target);
+  if (!out) throw IoError(pvtuPath + ": cannot write (" + std::strerror(errno) + ")");
   out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" "
          "header_type=\"UInt64\">\n<PUnstructuredGrid GhostLevel=\"0\">\n<PPoints>\n"
          "<PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>\n</PPoints>\n"
          "<PPointData GlobalIds=\"GlobalNodeIds\">\n";
   for (auto& a : g.pointData)
-    out << "<PDataArray type=\"Float64\" Name=\"" << a.name << "\" NumberOfComponents=\"" << a.components << "\"/>\n";
+    out << "<PDataArray type=\"Float64\" Name=\"" << xmlAttribute(a.name) << "\" NumberOfComponents=\"" << a.components << "\"/>\n";
   out << "<PDataArray type=\"Int64\" Name=\"GlobalNodeIds\" NumberOfComponents=\"1\"/>\n</PPointData>\n<PCellData>\n";
   for (auto& a : g.cellData)
-    out << "<PDataArray type=\"Float64\" Name=\"" << a.name << "\" NumberOfComponents=\"" << a.components << "\"/>\n";
+    out << "<PDataArray type=\"Float64\" Name=\"" << xmlAttribute(a.name) << "\" NumberOfComponents=\"" << a.components << "\"/>\n";
   out << "</PCellData>\n";
-  for (auto& n : names) out << "<Piece Source=\"" << n << "\"/>\n";
+  for (auto& n : names) out << "<Piece Source=\"" << xmlAttribute(n) << "\"/>\n";
   out << "</PUnstructuredGrid>\n</VTKFile>\n";
   out.flush();
-  if (!out) throw InputError(pvtuPath + ": write failed");
+  out.close();
+  if (!out) throw IoError(pvtuPath + ": write failed (" + std::strerror(errno) + ")");
+  });
 }
 
 }  // namespace tetvr

@@ -2,11 +2,33 @@
 // zlib-compressed (one block per array), UInt64 headers.
 #include <zlib.h>
 
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 
+#include "io/output_file.hpp"
 #include "tetvr/mesh.hpp"
 
 namespace tetvr {
+
+// An array name as an XML attribute value (a name may hold any character).
+std::string xmlAttribute(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '&': o += "&amp;"; break;
+      case '<': o += "&lt;"; break;
+      case '>': o += "&gt;"; break;
+      case '"': o += "&quot;"; break;
+      case '\n': o += "&#10;"; break;
+      case '\t': o += "&#9;"; break;
+      case '\r': o += "&#13;"; break;
+      default: o += c;
+    }
+  }
+  return o;
+}
+
 namespace {
 
 class VtuWriter {
@@ -14,7 +36,7 @@ class VtuWriter {
   template <class T>
   void add(const std::string& section, const std::string& type, const std::string& name, int comps,
            const std::vector<T>& v) {
-    m_arrays.push_back({section, "<DataArray type=\"" + type + "\" Name=\"" + name + "\" NumberOfComponents=\"" +
+    m_arrays.push_back({section, "<DataArray type=\"" + type + "\" Name=\"" + xmlAttribute(name) + "\" NumberOfComponents=\"" +
                                      std::to_string(comps) + "\" format=\"appended\" offset=\"",
                         std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T))});
   }
@@ -39,8 +61,15 @@ class VtuWriter {
       appended.append(reinterpret_cast<const char*>(head), sizeof head);
       appended += z;
     }
-    std::ofstream out(path, std::ios::binary);
-    if (!out) throw InputError(path + ": cannot write file");
+    // Written beside the target and renamed into place (io/output_file.hpp).
+    io::writeAtomically(path, [&](const std::string& target) { writeTo(target, path, np, nc, compress, pointAttrs, appended, offsets); });
+  }
+
+ private:
+  void writeTo(const std::string& target, const std::string& path, size_t np, size_t nc, bool compress,
+               const std::string& pointAttrs, const std::string& appended, const std::vector<size_t>& offsets) {
+    std::ofstream out(target, std::ios::binary);
+    if (!out) throw IoError(path + ": cannot write (" + std::strerror(errno) + ")");
     out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" "
            "header_type=\"UInt64\""
         << (compress ? " compressor=\"vtkZLibDataCompressor\"" : "") << ">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\""
@@ -53,10 +82,10 @@ class VtuWriter {
     }
     out << "</Piece>\n</UnstructuredGrid>\n<AppendedData encoding=\"raw\">\n_" << appended << "\n</AppendedData>\n</VTKFile>\n";
     out.flush();
-    if (!out) throw InputError(path + ": write failed");
+    out.close();
+    if (!out) throw IoError(path + ": write failed (" + std::strerror(errno) + ")");
   }
 
- private:
   struct Array {
     std::string section, xml, bytes;
   };
@@ -88,7 +117,7 @@ void writeVtu(const std::string& path, const TetMesh& mesh, bool compress) {
   w.add("Cells", "UInt8", "types", 1, types);
   if (mesh.cellScalars.empty()) w.add("PointData", "Float32", name, 1, sc);
   else w.add("CellData", "Float32", name, 1, mesh.cellScalars);
-  w.write(path, np, nc, compress, mesh.cellScalars.empty() ? " Scalars=\"" + name + "\"" : "");
+  w.write(path, np, nc, compress, mesh.cellScalars.empty() ? " Scalars=\"" + xmlAttribute(name) + "\"" : "");
 }
 
 void writeGridVtu(const std::string& path, const UnstructuredGrid& g, const std::vector<int64_t>* ids) {
