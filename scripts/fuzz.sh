@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # libFuzzer on every reader and parser (ASan + UBSan): builds build-fuzz with
 # clang, makes seed corpora (fuzz/seeds plus small files written by the CLI),
-# replays every regression file in tests/data/fuzz/<target>/ (each once
+# (the pvtu and pvd targets read an index and the files it lists, packed in
+# one input: fuzz/multi_file_input.hpp; fuzz/<target>.dict holds their XML
+# words), replays every regression file in tests/data/fuzz/<target>/ (each once
 # crashed a reader; it must not any more), then fuzzes each target for
 # SECONDS_PER_TARGET wall seconds (default 20; `make fuzz-smoke` runs 10), or,
 # with CPU_SECONDS_PER_TARGET set, until the harness has used that much CPU
@@ -29,6 +31,14 @@ if [ ! -d "$seeds/vtu" ]; then
   build/tetvr generate wing --cells 1000 --out "$seeds/vtu/wing.vtu" >/dev/null
   build/tetvr split "$seeds/vtu/wing.vtu" --pieces 2 --out "$seeds/pvtu/wing.pvtu" >/dev/null
   mv "$seeds"/pvtu/wing_*.vtu "$seeds/vtu/"
+  # The pvtu and pvd targets take an index and its files in one input, cut
+  # at lines "#FILE#" (fuzz/multi_file_input.hpp).
+  mkdir -p "$seeds/pvd"
+  { sed 's/wing_\([0-9]\)\.vtu/p\1.vtu/' "$seeds/pvtu/wing.pvtu"
+    for i in 0 1; do printf '\n#FILE#\n'; cat "$seeds/vtu/wing_$i.vtu"; done; } > "$seeds/pvtu/wing.set"
+  rm "$seeds/pvtu/wing.pvtu"
+  { printf '<?xml version="1.0"?>\n<VTKFile type="Collection"><Collection>\n<DataSet timestep="1" file="w.pvtu"/>\n<DataSet timestep="0" file="w.pvtu"/>\n</Collection></VTKFile>\n#FILE#\nname:w.pvtu\n'
+    cat "$seeds/pvtu/wing.set"; } > "$seeds/pvd/wing.set"
   build/tetvr render "$seeds/vtu/wing.vtu" --size 4x3 --out '' --no-table --raw "$seeds/npy/img.npy" 2>/dev/null
   cp tests/data/*.vtu "$seeds/vtu/" 2>/dev/null || true
 fi
@@ -43,6 +53,7 @@ if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDI
 run_target() {
   local t=$1; shift
   local flags=(-rss_limit_mb=4096 -malloc_limit_mb=2048 -artifact_prefix="build-fuzz/findings/$t/" -print_final_stats=1)
+  [ -f "fuzz/$t.dict" ] && flags+=(-dict="fuzz/$t.dict")
   if [ -z "${CPU_SECONDS_PER_TARGET:-}" ]; then
     build-fuzz/fuzz/fuzz_$t "$@" -max_total_time="$seconds" "${flags[@]}" > "build-fuzz/$t.log" 2>&1
     return
