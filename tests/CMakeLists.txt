@@ -150,3 +150,13 @@ foreach(bad "missing_piece;no_such_piece.vtu: cannot open" "undeclared_array;lac
   set_tests_properties(mpi.bad_pvtu.${name}.np3 PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT "${TETVR_MPI_ENV}"
                        PASS_REGULAR_EXPRESSION "${want}" DEPENDS mpi.pvtu_series)
 endforeach()
+
+# ---- harden (issue 26): entries kept in this block to ease merging ---------
+# Errors every rank meets together are printed once, by rank 0 (pieces that
+# disagree across ranks, a series step with another mesh, too many frames).
+add_test(NAME mpi.errors_once.np3
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/errors_once.sh $<TARGET_FILE:tetvr_cli> ${MPIEXEC_EXECUTABLE}
+                 ${CMAKE_CURRENT_BINARY_DIR}/output)
+set_tests_properties(mpi.errors_once.np3 PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2
+                     PASS_REGULAR_EXPRESSION "errors_once: all passed")
+# ---- end harden -------------------------------------------------------------

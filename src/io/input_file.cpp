@@ -40,7 +40,7 @@ InputFile::InputFile(const std::string& path, const char* kind) : m_path(path) {
   }
   if (!S_ISREG(st.st_mode)) {
     ::close(m_fd);
-    throw InputError(path + ": is " + typeName(st.st_mode) + ", not a regular file: refusing to read it as a " + kind);
+    throw InputError(path + ": is " + typeName(st.st_mode) + ", not a regular file (" + kind + " expected): not read");
   }
   // Back to blocking reads (a regular file never blocks; O_NONBLOCK only kept open() from waiting).
   const int flags = ::fcntl(m_fd, F_GETFL);
