@@ -56,8 +56,25 @@ def per_rank_means(j):
     return P, comp, merged
 
 
+# The inputs' (device, inode): no chart may overwrite one (docs/cli.md), by
+# any name, symlink or hard link.
+INPUTS = {}
+
+
+def refuse_inputs(path):
+    try:
+        st = os.stat(path)
+    except OSError:
+        return
+    src = INPUTS.get((st.st_dev, st.st_ino))
+    if src is not None:
+        die(f"tetvr plot: --out: {path} is an input of this run" +
+            ("" if src == path else f" (the same file as {src})") + ": refusing to overwrite it")
+
+
 def save(fig, out, name):
     for ext in ("png", "svg"):
+        refuse_inputs(os.path.join(out, f"{name}.{ext}"))
         fig.savefig(os.path.join(out, f"{name}.{ext}"), dpi=110, bbox_inches="tight")
     plt.close(fig)
 
@@ -180,8 +197,28 @@ def main():
     ap.add_argument("--out", default="plots")
     ap.add_argument("stats", nargs="+")
     a = ap.parse_args()
-    os.makedirs(a.out, exist_ok=True)
+    for p in a.stats:
+        try:
+            st = os.stat(p)
+            INPUTS[(st.st_dev, st.st_ino)] = p
+        except OSError:
+            pass  # (load() reports it)
+    refuse_inputs(a.out)
+    if os.path.exists(a.out) and not os.path.isdir(a.out):
+        die(f"tetvr plot: --out {a.out}: not a folder")
     runs = [load(p) for p in a.stats]
+    # Every chart's name, checked before any is drawn.
+    for k, j in enumerate(runs):
+        machine = j.get("machine") if isinstance(j, dict) else None
+        ranks = machine.get("ranks", "?") if isinstance(machine, dict) else "?"
+        suffix = "" if len(runs) == 1 else f"_P{ranks}_{k}"
+        for name in ("per_rank_breakdown", "merge_by_rank", "threads"):
+            for ext in ("png", "svg"):
+                refuse_inputs(os.path.join(a.out, f"{name}{suffix}.{ext}"))
+    for name in ("scaling", "imbalance"):
+        for ext in ("png", "svg"):
+            refuse_inputs(os.path.join(a.out, f"{name}.{ext}"))
+    os.makedirs(a.out, exist_ok=True)
     for k, j in enumerate(runs):
         try:
             suffix = "" if len(runs) == 1 else f"_P{j['machine']['ranks']}_{k}"

@@ -208,6 +208,14 @@ TEST(Hardening, NoWriterOverwritesAnInput) {
     }
     expectRefused(r, 2, {c.expect, "refusing to overwrite"}, label);
   }
+  // plot: a chart's name (scaling.png) that is a hard link to the stats file read.
+  ASSERT_EQ(run(with({"render", d + "/w.vtu", "--out", "", "--stats", d + "/plots_s.json"})).code, 0);
+  fs::create_directories(d + "/plots");
+  fs::create_hard_link(d + "/plots_s.json", d + "/plots/scaling.png");
+  before[d + "/plots_s.json"] = slurp(d + "/plots_s.json");
+  expectRefused(run({"plot", d + "/plots_s.json", "--out", d + "/plots"}), 2,
+                {"scaling.png is an input of this run", "refusing to overwrite"}, "plot");
+  expectRefused(run({"plot", d + "/plots_s.json", "--out", d + "/plots_s.json"}), 2, {"is an input of this run"}, "plot");
   for (auto& [path, bytes] : before) EXPECT_TRUE(slurp(path) == bytes) << path << " was overwritten";
 }
 
