@@ -161,7 +161,9 @@ UnstructuredGrid readPvtu(const std::string& path) {
     // Equal ids must name coinciding points (else merging them would move
     // points and drop cells silently).
     std::vector<mesh::IdRecord> rec;
-    for (size_t k = 0; k < pieces.size(); ++k) mesh::appendIdRecords(pieces[k], k, rec);
+    rec.reserve(ids.size());
+    for (size_t k = 0; k < pieces.size(); ++k)
+      for (size_t i = 0; i < pieces[k].ids.size(); ++i) rec.push_back(mesh::idRecord(pieces[k], i, uint32_t(k)));
     mesh::checkGlobalIds(rec, [&](uint64_t k) { return pieces[size_t(k)].grid.source; });
     pieces.clear();
     std::vector<uint64_t> uniq = ids;

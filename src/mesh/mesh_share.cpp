@@ -163,22 +163,24 @@ void readPieces(MeshShare& share, const std::string& path, const ReadOptions& op
   // Equal ids must name coinciding points, whichever ranks read them: each
   // id is checked by rank id mod P.
   if (anyIds) {
+    // Straight into each destination's bytes (24 bytes a point, once).
+    std::vector<size_t> count(static_cast<size_t>(P), 0);
+    for (const mesh::Piece& p : pieces)
+      for (uint64_t id : p.ids) ++count[size_t(id % uint64_t(P))];
     std::vector<std::vector<std::byte>> out(static_cast<size_t>(P));
-    {
-      std::vector<std::vector<mesh::IdRecord>> byRank(static_cast<size_t>(P));
-      std::vector<mesh::IdRecord> mine;
-      for (size_t k = 0; k < pieces.size(); ++k) mesh::appendIdRecords(pieces[k], pieceIndex[k], mine);
-      for (const mesh::IdRecord& r : mine) byRank[size_t(r.id % uint64_t(P))].push_back(r);
-      for (int d = 0; d < P; ++d) {
-        const auto* b = reinterpret_cast<const std::byte*>(byRank[size_t(d)].data());
-        out[size_t(d)].assign(b, b + byRank[size_t(d)].size() * sizeof(mesh::IdRecord));
+    for (int d = 0; d < P; ++d) out[size_t(d)].resize(count[size_t(d)] * sizeof(mesh::IdRecord)), count[size_t(d)] = 0;
+    for (size_t k = 0; k < pieces.size(); ++k)
+      for (size_t i = 0; i < pieces[k].ids.size(); ++i) {
+        const mesh::IdRecord r = mesh::idRecord(pieces[k], i, uint32_t(pieceIndex[k]));
+        const size_t d = size_t(r.id % uint64_t(P));
+        std::memcpy(out[d].data() + count[d]++ * sizeof r, &r, sizeof r);
       }
-    }
     std::vector<size_t> sizes;
-    const std::vector<std::byte> in = P > 1 ? t.allToAll(out, &sizes) : out[0];
+    std::vector<std::byte> in = P > 1 ? t.allToAll(out, &sizes) : std::move(out[0]);
     out.clear();
     std::vector<mesh::IdRecord> rec(in.size() / sizeof(mesh::IdRecord));
     if (!rec.empty()) std::memcpy(rec.data(), in.data(), rec.size() * sizeof(mesh::IdRecord));
+    in = {};
     allOrFail(t, [&] { mesh::checkGlobalIds(rec, pieceName); });
   }
   // The field: the one asked for, else the index's first (or the first

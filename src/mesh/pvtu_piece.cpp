@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 namespace tetvr::mesh {
 namespace {
@@ -105,9 +106,20 @@ void checkSameArrays(const std::string& sigA, const std::string& sourceA, const 
   throw InputError(sourceB + ": its arrays differ from " + sourceA + "'s");
 }
 
-void appendIdRecords(const Piece& p, uint64_t piece, std::vector<IdRecord>& out) {
-  for (size_t i = 0; i < p.ids.size(); ++i)
-    out.push_back({p.ids[i], p.grid.points[3 * i], p.grid.points[3 * i + 1], p.grid.points[3 * i + 2], piece, uint64_t(i)});
+IdRecord idRecord(const Piece& p, size_t i, uint32_t piece) {
+  uint64_t h = 0x9e3779b97f4a7c15ull;
+  for (int c = 0; c < 3; ++c) {
+    double v = p.grid.points[3 * i + size_t(c)];
+    if (v == 0) v = 0;  // -0 and 0 coincide
+    uint64_t bits;
+    std::memcpy(&bits, &v, sizeof bits);
+    // splitmix64 over the running digest and the coordinate's bits
+    uint64_t z = (h ^ bits) + 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    h = z ^ (z >> 31);
+  }
+  return {p.ids[i], h, piece, uint32_t(i)};
 }
 
 void checkGlobalIds(std::vector<IdRecord>& r, const std::function<std::string(uint64_t)>& pieceName) {
@@ -116,11 +128,10 @@ void checkGlobalIds(std::vector<IdRecord>& r, const std::function<std::string(ui
   });
   for (size_t i = 1; i < r.size(); ++i) {
     const IdRecord &a = r[i - 1], &b = r[i];
-    if (a.id == b.id && (a.x != b.x || a.y != b.y || a.z != b.z))
-      throw InputError(pieceName(b.piece) + ": point " + std::to_string(b.point) + " (" + number(b.x) + ", " + number(b.y) +
-                       ", " + number(b.z) + ") has global id " + std::to_string(b.id) + ", as has point " +
-                       std::to_string(a.point) + " (" + number(a.x) + ", " + number(a.y) + ", " + number(a.z) + ") of " +
-                       pieceName(a.piece) + ": equal global ids must name coinciding points");
+    if (a.id == b.id && a.where != b.where)
+      throw InputError(pieceName(b.piece) + ": point " + std::to_string(b.point) + " has global id " + std::to_string(b.id) +
+                       ", as has point " + std::to_string(a.point) + " of " + pieceName(a.piece) +
+                       ", at other coordinates: equal global ids must name coinciding points");
   }
 }
 

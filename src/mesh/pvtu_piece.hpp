@@ -35,18 +35,20 @@ std::string arraySignature(const UnstructuredGrid& g);
 void checkSameArrays(const std::string& sigA, const std::string& sourceA, const std::string& sigB,
                      const std::string& sourceB);
 
-// A point's global id and where it is: the records of several pieces are
-// checked together (equal ids must name coinciding points).
+// A point's global id, its coordinates (a 64-bit digest of their exact
+// values: equal digests for coinciding points; a false match of two others
+// has odds of 2^-64) and where it is: the records of several pieces, on
+// several ranks, are checked together (equal ids must name coinciding points).
 struct IdRecord {
   uint64_t id;
-  double x, y, z;
-  uint64_t piece;  // an index the caller can name
-  uint64_t point;  // the point's index in its piece
+  uint64_t where;  // the coordinates' digest
+  uint32_t piece;  // an index the caller can name
+  uint32_t point;  // the point's index in its piece
 };
-static_assert(sizeof(IdRecord) == 48, "IdRecord goes on the wire");
-void appendIdRecords(const Piece& p, uint64_t piece, std::vector<IdRecord>& out);
+static_assert(sizeof(IdRecord) == 24, "IdRecord goes on the wire");
+IdRecord idRecord(const Piece& p, size_t i, uint32_t piece);
 // Sorts `records` and throws InputError if one id names two points whose
-// coordinates differ, naming both pieces (by `pieceName`), points and ids.
+// coordinates differ, naming both pieces (by `pieceName`), points and the id.
 void checkGlobalIds(std::vector<IdRecord>& records, const std::function<std::string(uint64_t)>& pieceName);
 
 // The field to render when none is asked for: the first point array the

@@ -201,7 +201,7 @@ TEST(Pieces, GlobalIdsAreCheckedOnEveryPath) {
   s.ids = {"1", "2", "3", "0"};
   put(d, "clash.vtu", piece(s));
   expectRefused(put(d, "c.pvtu", index({"a.vtu", "clash.vtu"})),
-                {"clash.vtu", "a.vtu", "global id 0", "(1, 1, 1)", "(0, 0, 0)", "coinciding"});
+                {"clash.vtu: point 3 has global id 0", "point 0 of", "a.vtu", "other coordinates", "coinciding"});
   // Within one piece too.
   PieceSpec w = first();
   w.ids = {"0", "1", "1", "3"};
