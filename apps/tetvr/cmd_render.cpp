@@ -178,7 +178,6 @@ void addRender(CLI::App& app) {
         // from every output, numbered frame names included (checked as each
         // frame is written, and the first frame's names here).
         std::vector<std::string> in = inputFilesOf(o->meshes);
-        for (const std::string& f : inputFilesOf(steps)) in.push_back(f);
         if (!o->tf.empty()) in.push_back(o->tf);
         if (!o->camera.empty()) in.push_back(o->camera);
         guard = std::make_unique<OutputGuard>(in);

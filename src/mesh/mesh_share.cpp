@@ -247,8 +247,17 @@ std::vector<std::string> inputFilesOf(const std::vector<std::string>& paths) {
     out.push_back(p);
     try {
       if (endsWith(p, ".pvd")) {
-        const std::vector<std::string> steps = readPvdFiles(p);
-        for (const std::string& f : inputFilesOf(steps)) out.push_back(f);
+        // Its steps and their pieces, one level down (a .pvd among the steps,
+        // itself even, is not a mesh: its reader says so).
+        for (const std::string& f : readPvdFiles(p)) {
+          out.push_back(f);
+          try {
+            if (endsWith(f, ".pvtu"))
+              for (const std::string& piece : readPvtuIndex(f).pieces) out.push_back(piece);
+          } catch (const InputError&) {
+          } catch (const IoError&) {
+          }
+        }
       } else if (endsWith(p, ".pvtu")) {
         for (const std::string& f : readPvtuIndex(p).pieces) out.push_back(f);
       }

@@ -247,6 +247,12 @@ TEST(Hardening, TrueReasons) {
                             "<Piece Source=\"empty.vtu\"/><Piece Source=\"tet.vtu\"/></PUnstructuredGrid></VTKFile>\n");
   r = run({"render", d + "/with_empty.pvtu", "--size", "8x8", "--out", "", "--no-table"});
   EXPECT_EQ(r.code, 0) << r.out;
+  // A .pvd that lists itself: a clear error, not an endless expansion.
+  put(d, "self.pvd", "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\"><Collection>\n"
+                     "<DataSet timestep=\"0\" file=\"tet.vtu\"/><DataSet timestep=\"1\" file=\"self.pvd\"/>\n"
+                     "</Collection></VTKFile>\n");
+  r = run({"render", d + "/self.pvd", "--size", "8x8", "--out", d + "/self.png", "--no-table"});
+  expectRefused(r, 2, {"self.pvd", "unknown mesh format"}, "a .pvd listing itself");
   r = run({"info", d + "/with_empty.pvtu"});
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("cells: 1"), std::string::npos) << r.out;
