@@ -255,7 +255,8 @@ void addRender(CLI::App& app) {
     // Without --stats no frame's details are kept (only the table's sums);
     // with it they stream to a temporary file (memory bounded either way).
     StatsRecorder rec(o->stats.empty() ? StatsRecorder::FrameLog::None : StatsRecorder::FrameLog::Spill);
-    nlohmann::json stepJson = nlohmann::json::array();
+    nlohmann::json stepJson = nlohmann::json::array();  // (kept for --stats only)
+    double readSum = 0, setSum = 0;                      // over the steps after the first
     std::vector<TransferFunction> tfs(fields.size());
     const bool tty = root && isatty(2);
     int frame = 0;
@@ -327,7 +328,8 @@ void addRender(CLI::App& app) {
           }
         }
       }
-      stepJson.push_back({{"file", steps[s]}, {"read_s", tRead}, {"set_scalars_s", tSet}});
+      if (!o->stats.empty()) stepJson.push_back({{"file", steps[s]}, {"read_s", tRead}, {"set_scalars_s", tSet}});
+      if (s > 0) readSum += tRead, setSum += tSet;
     }
     if (tty) std::cerr << "\n";
     rec.addRanks(world);
@@ -352,10 +354,8 @@ void addRender(CLI::App& app) {
       std::cerr << "tetvr: " << setup.totalCells << " cells on " << world.size() << " rank(s), " << nFrames
                 << " frame(s), " << rec.seconds() / double(nFrames) << " s per frame\n";
       if (steps.size() > 1) {
-        double r = 0, st = 0;
-        for (size_t s = 1; s < steps.size(); ++s) r += stepJson[s]["read_s"].get<double>(), st += stepJson[s]["set_scalars_s"].get<double>();
-        std::cerr << "tetvr: per time step beyond its frames: " << r / double(steps.size() - 1) << " s reading, "
-                  << st / double(steps.size() - 1) << " s setting the scalars\n";
+        std::cerr << "tetvr: per time step beyond its frames: " << readSum / double(steps.size() - 1) << " s reading, "
+                  << setSum / double(steps.size() - 1) << " s setting the scalars\n";
       }
     }
   });
