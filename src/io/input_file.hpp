@@ -25,6 +25,8 @@ class InputFile {
   InputFile& operator=(const InputFile&) = delete;
 
   uint64_t size() const { return m_size; }
+  // The open descriptor of the regular file (to mmap it; still owned here).
+  int descriptor() const { return m_fd; }
   const std::string& path() const { return m_path; }
   // The whole file (at most size() bytes: a file that grew meanwhile is
   // read up to the size it had when opened).

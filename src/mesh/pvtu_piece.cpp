@@ -20,6 +20,9 @@ std::string number(double v) {
 Piece pieceOf(UnstructuredGrid grid, const std::string& idName) {
   Piece p;
   p.grid = std::move(grid);
+  // Counts, indices and array lengths before anything indexes by them (the
+  // ids among them: one per point).
+  p.grid.validate();
   auto& pd = p.grid.pointData;
   auto it = std::find_if(pd.begin(), pd.end(), [&](const DataArray& a) { return a.name == idName; });
   if (it == pd.end()) return p;

@@ -147,10 +147,16 @@ class VtuParser {
       auto t = readArray(types, size_t(nc), 1, "types");
       if (o.size() == size_t(nc) + 1 && o[0] == 0) o.erase(o.begin());
       if (o.size() != size_t(nc)) m_fail("offsets has " + std::to_string(o.size()) + " entries, expected " + std::to_string(nc));
-      size_t total = o.empty() ? 0 : size_t(std::max(0.0, o.back()));
+      // (Checked in double before a conversion: a value past int64 would be undefined.)
+      for (double v : o)
+        if (!(v >= 0 && v <= 9.0e15)) m_fail("offsets: value " + std::to_string(v) + " outside [0, 9e15]");
+      size_t total = o.empty() ? 0 : size_t(o.back());
       auto c = readArray(conn, total, 1, "connectivity");
       int64_t cbase = int64_t(g.connectivity.size());
-      for (double v : c) g.connectivity.push_back(int64_t(v) + int64_t(base));
+      for (double v : c) {
+        if (!(v >= -9.0e15 && v <= 9.0e15)) m_fail("connectivity: point index " + std::to_string(v) + " outside [-9e15, 9e15]");
+        g.connectivity.push_back(int64_t(v) + int64_t(base));
+      }
       for (size_t i = 0; i < size_t(nc); ++i) {
         if (t[i] < 0 || t[i] > 255) m_fail("cell type " + std::to_string(t[i]) + " out of range");
         g.types.push_back(uint8_t(t[i]));
