@@ -26,9 +26,9 @@ struct CliRun {
   long maxRssKb;  // the child's peak resident set (getrusage of the waited child)
 };
 
-// Runs the CLI with `args` (words, no shell) under a 60 s alarm: a hang is
-// reported as exit 124, never a stuck test.
-CliRun run(const std::vector<std::string>& args) {
+// Runs the CLI with `args` (words, no shell) under an alarm of `limit` s
+// (a hang is reported as exit 124, never a stuck test).
+CliRun run(const std::vector<std::string>& args, unsigned limit = 60) {
   static int calls = 0;
   const auto* info = testing::UnitTest::GetInstance()->current_test_info();
   const std::string log = tetvr::test::outputPath(std::string("hardening.") + info->name() + "." + std::to_string(++calls) + ".log");
@@ -37,7 +37,7 @@ CliRun run(const std::vector<std::string>& args) {
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ::dup2(fd, 1);
     ::dup2(fd, 2);
-    ::alarm(60);
+    ::alarm(limit);
     std::vector<std::string> words = {TETVR_CLI};
     words.insert(words.end(), args.begin(), args.end());
     std::vector<char*> argv;
@@ -273,7 +273,7 @@ TEST(Hardening, MemoryBoundedOverTenThousandFrames) {
                                   "--threads", "1"};
     const std::string json = d + "/s" + std::to_string(frames) + ".json";
     if (stats) a.insert(a.end(), {"--stats", json});
-    const CliRun r = run(a);
+    const CliRun r = run(a, 900);  // (7 s on an idle machine; a loaded one is slower)
     EXPECT_EQ(r.code, 0) << r.out;
     if (stats) {
       const nlohmann::json j = nlohmann::json::parse(slurp(json));
