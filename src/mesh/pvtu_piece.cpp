@@ -23,6 +23,9 @@ Piece pieceOf(UnstructuredGrid grid, const std::string& idName) {
   // Counts, indices and array lengths before anything indexes by them (the
   // ids among them: one per point).
   p.grid.validate();
+  // Connectivity past the last cell's end belongs to no cell: dropped (it
+  // is not checked, and later passes remap every entry).
+  if (p.grid.connectivity.size() > size_t(p.grid.offsets.back())) p.grid.connectivity.resize(size_t(p.grid.offsets.back()));
   auto& pd = p.grid.pointData;
   auto it = std::find_if(pd.begin(), pd.end(), [&](const DataArray& a) { return a.name == idName; });
   if (it == pd.end()) return p;

@@ -158,7 +158,7 @@ class VtuParser {
         g.connectivity.push_back(int64_t(v) + int64_t(base));
       }
       for (size_t i = 0; i < size_t(nc); ++i) {
-        if (t[i] < 0 || t[i] > 255) m_fail("cell type " + std::to_string(t[i]) + " out of range");
+        if (!(t[i] >= 0 && t[i] <= 255)) m_fail("cell type " + std::to_string(t[i]) + " out of range");  // (NaN too)
         g.types.push_back(uint8_t(t[i]));
         g.offsets.push_back(cbase + int64_t(o[i]));
       }
