@@ -43,7 +43,7 @@ void addInfo(CLI::App& app) {
   auto mesh = std::make_shared<std::string>();
   auto field = std::make_shared<std::string>();
   auto q = std::make_shared<std::string>();
-  cmd->add_option("mesh", *mesh, "Mesh file (.vtk, .vtu, .off, or a PLOT3D grid: .xyz, .x, .g, .bin, .p3d)")->required();
+  cmd->add_option("mesh", *mesh, "Mesh file (.vtk, .vtu, .pvtu, .off, or a PLOT3D grid: .xyz, .x, .g, .bin, .p3d)")->required();
   cmd->add_option("--field", *field, "Field to use for the tetrahedral summary");
   cmd->add_option("--q", *q, "PLOT3D solution file for a PLOT3D grid given as the mesh");
   cmd->callback([mesh, field, q] {

@@ -10,43 +10,27 @@
 #include <cstdlib>
 #include <memory>
 
+#include "io/input_file.hpp"
+
 namespace tetvr::mesh {
 
-int openForReading(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) throw InputError(path + ": cannot open file (" + std::strerror(errno) + ")");
-  return fd;
-}
-
 MappedFile::MappedFile(const std::string& path) : m_path(path) {
-  const int fd = openForReading(path);
-  struct FdCloser {
-    int fd;
-    ~FdCloser() { ::close(fd); }
-  } closer{fd};
-  struct stat st {};
-  if (::fstat(fd, &st) != 0) throw InputError(path + ": cannot stat file (" + std::strerror(errno) + ")");
-  if (S_ISREG(st.st_mode) && st.st_size > 0) {
-    void* p = ::mmap(nullptr, size_t(st.st_size), PROT_READ | PROT_WRITE, MAP_PRIVATE, fd, 0);
+  // The one input guard (src/io/input_file.hpp): a regular file only, opened
+  // without blocking; then mapped (copy on write) at the size it had.
+  io::InputFile in(path, "mesh file");
+  if (in.size() > 0) {
+    void* p = ::mmap(nullptr, size_t(in.size()), PROT_READ | PROT_WRITE, MAP_PRIVATE, in.descriptor(), 0);
     if (p != MAP_FAILED) {
       // The readers decode the bulk on several threads: read ahead of them.
-      ::madvise(p, size_t(st.st_size), MADV_WILLNEED);
+      ::madvise(p, size_t(in.size()), MADV_WILLNEED);
       m_data = static_cast<char*>(p);
-      m_size = size_t(st.st_size);
+      m_size = size_t(in.size());
       m_mapped = true;
       return;
     }
   }
-  // Not mappable (a pipe, a file in /proc, an empty file): read it whole.
-  std::string bytes;
-  char buf[1 << 16];
-  while (true) {
-    const ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) throw InputError(path + ": read failed (" + std::strerror(errno) + ")");
-    if (n == 0) break;
-    bytes.append(buf, size_t(n));
-  }
+  // Not mappable: read it whole.
+  const std::string bytes = in.readAll();
   if (!bytes.empty()) {
     m_data = new char[bytes.size()];
     std::memcpy(m_data, bytes.data(), bytes.size());
@@ -76,10 +60,7 @@ void MappedFile::release() {
   m_mapped = false;
 }
 
-std::string readFileBytes(const std::string& path) {
-  MappedFile f(path);
-  return std::string(f.view());
-}
+std::string readFileBytes(const std::string& path) { return io::readInputFile(path); }
 
 void ByteReader::fail(const std::string& what) const {
   throw InputError(m_path + ": byte " + std::to_string(m_pos) + ": " + what);

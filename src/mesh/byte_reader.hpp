@@ -12,10 +12,6 @@
 
 namespace tetvr::mesh {
 
-// Opens `path` for reading; throws InputError naming it. Every reader opens
-// its file here (one place for checks on what may be opened).
-int openForReading(const std::string& path);
-
 // A file's bytes, mapped privately (copy on write: a parser may write into
 // them, as pugixml's in-place parse does, without touching the file).
 // release() gives the memory back before the object goes (a reader frees

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <type_traits>
 
+#include "io/input_file.hpp"
 #include "mesh/byte_reader.hpp"
 #include "tetvr/mesh.hpp"
 

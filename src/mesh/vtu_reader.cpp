@@ -17,6 +17,7 @@
 #include <memory>
 
 #include "mesh/base64.hpp"
+#include "io/input_file.hpp"
 #include "mesh/byte_reader.hpp"
 #include "mesh/vtu_arrays.hpp"
 #include "render/worker_pool.hpp"
