@@ -92,9 +92,15 @@ int main(int argc, char** argv) {
     report("curved wedges", test::wedgeLayer(4, 3, true), "field", size);
     report("curved pyramids", test::pyramidLayer(4, 2, true), "field", size);
     const char* names[3] = {"Blunt Fin (crop)", "Oxygen Post (crop)", "Combustor (crop)"};
-    const double fraction[3] = {0.2, 0.15, 0.2};
-    for (int i = 0; i < 3 && argc > 3 + 2 * i; ++i)
-      report(names[i], crop(readPlot3d(argv[2 + 2 * i], argv[3 + 2 * i]), fraction[i]), "Density", size);
+    const double fraction[3] = {0.3, 0.3, 0.3};
+    for (int i = 0; i < 3 && argc > 3 + 2 * i; ++i) {
+      // A crop of at most 400 cells, so the reference takes seconds.
+      const UnstructuredGrid g = readPlot3d(argv[2 + 2 * i], argv[3 + 2 * i]);
+      double f = fraction[i];
+      UnstructuredGrid c = crop(g, f);
+      while (c.cellCount() > 400) c = crop(g, f *= 0.8);
+      report(names[i], c, "Density", size);
+    }
   } catch (const std::exception& e) {
     std::cerr << "tetvr_cell_accuracy: " << e.what() << "\n";
     return 1;
