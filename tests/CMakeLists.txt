@@ -40,7 +40,7 @@ target_link_libraries(tetvr_reference PUBLIC tetvr tetvr_fp)
 
 file(GLOB UNIT_SOURCES CONFIGURE_DEPENDS unit/*.cpp)
 add_executable(tetvr_unit_tests ${UNIT_SOURCES})
-target_include_directories(tetvr_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(tetvr_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
 target_link_libraries(tetvr_unit_tests PRIVATE tetvr tetvr_reference GTest::gtest_main tetvr_warnings)
 target_compile_definitions(tetvr_unit_tests PRIVATE ${TEST_DEFS})
 gtest_discover_tests(tetvr_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -8,7 +8,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "../../fuzz/multi_file_input.hpp"
+#include "fuzz/multi_file_input.hpp"
 #include "tetvr/camera.hpp"
 #include "tetvr/image.hpp"
 #include "tetvr/mesh.hpp"
