@@ -102,8 +102,8 @@ inline bool invertMap(const double a[8][3], const double p[3], double r[3], doub
       // Damped: the reference cell has unit size, a larger step overshoots.
       const double s = dr[j] < -0.5 ? -0.5 : dr[j] > 0.5 ? 0.5 : dr[j];
       r[j] += s;
-      const double a = std::fabs(dr[j]);
-      step = a > step ? a : step;
+      const double size = std::fabs(dr[j]);
+      step = size > step ? size : step;
     }
     if (step < tol) return true;
   }
