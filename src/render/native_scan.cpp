@@ -30,6 +30,7 @@ struct Face {
   double ref[4][3];   // reference coordinates of vert[] in this cell
   FacePlane plane;    // triangle
   bool mayFold = false;  // patch: some ray in the cell's box may cross it twice
+  bool front = false;    // every vertex in front of the near plane (projected)
 };
 
 struct Crossing {
@@ -45,7 +46,8 @@ struct Cell {
   int slotVert[8];          // slot -> vertex
   double eye[8][3];         // vertices in eye coordinates (x, y, depth)
   const view::ProjectedNode* proj[8];
-  bool behind = false;
+  bool behind = false;      // some vertex lies behind the near plane
+  bool vertBehind[8] = {};
   Edge edges[12];
   int ne = 0;
   Face faces[6];
@@ -69,7 +71,8 @@ void setUp(const FrameContext& f, const uint32_t slot[8], int vtkType, const flo
       const view::EyePoint e = f.view->toEye(nd.x, nd.y, nd.z);
       c.eye[v][0] = e.x, c.eye[v][1] = e.y, c.eye[v][2] = e.d;
       c.proj[v] = &f.proj[slot[k]];
-      c.behind |= f.behind[slot[k]] != 0;
+      c.vertBehind[v] = f.behind[slot[k]] != 0;
+      c.behind |= c.vertBehind[v];
     }
     c.slotVert[k] = v;
     for (int a = 0; a < 3; ++a) x[k][a] = c.eye[v][a];
@@ -125,7 +128,7 @@ void setUp(const FrameContext& f, const uint32_t slot[8], int vtkType, const flo
       if (c.edges[i].a == p && c.edges[i].b == q) return i;
     Edge& e = c.edges[c.ne];
     e.a = p, e.b = q;
-    if (!c.behind) {
+    if (!c.vertBehind[p] && !c.vertBehind[q]) {  // (projected: both ends in front of the near plane)
       e.dx = I128(c.proj[q]->X) - I128(c.proj[p]->X);
       e.dy = I128(c.proj[q]->Y) - I128(c.proj[p]->Y);
       e.tie = (e.dy < 0 || (e.dy == 0 && e.dx > 0)) ? 1 : 0;
@@ -169,7 +172,9 @@ void setUp(const FrameContext& f, const uint32_t slot[8], int vtkType, const flo
       fc.vert[j] = vert[order[j]];
       for (int a = 0; a < 3; ++a) fc.ref[j][a] = ref[order[j]][a];
     }
-    if (n == 3 && !c.behind) fc.plane = makeFacePlane<I128>(*c.proj[fc.vert[0]], *c.proj[fc.vert[1]], *c.proj[fc.vert[2]]);
+    fc.front = true;
+    for (int j = 0; j < n; ++j) fc.front &= !c.vertBehind[fc.vert[j]];
+    if (n == 3 && fc.front) fc.plane = makeFacePlane<I128>(*c.proj[fc.vert[0]], *c.proj[fc.vert[1]], *c.proj[fc.vert[2]]);
   }
 }
 
@@ -311,6 +316,23 @@ void triangleRef(const Cell& c, const Face& fc, const double p[3], double r[3]) 
   for (int a = 0; a < 3; ++a) r[a] = (1 - l1 - l2) * fc.ref[0][a] + l1 * fc.ref[1][a] + l2 * fc.ref[2][a];
   double guess[3] = {r[0], r[1], r[2]};
   if (!mesh::invertMap(c.field.map, p, r)) std::copy(guess, guess + 3, r);
+}
+
+// The winding number of front face fc's projected boundary around pixel
+// (x, y): the row computation of scanUnclipped for one pixel (the same
+// exact decisions, so a clipped cell and its unclipped neighbour agree).
+int windingAt(const Cell& c, const Face& fc, int x, int y) {
+  const I128 py = I128(y) * kOne, px = I128(x) * kOne;
+  int w = 0;
+  for (int j = 0; j < fc.n; ++j) {
+    const Edge& ed = c.edges[fc.edge[j]];
+    const I128 Ya = c.proj[ed.a]->Y, Yb = c.proj[ed.b]->Y;
+    const int val = (Ya <= py && py < Yb) ? 1 : (Yb <= py && py < Ya) ? -1 : 0;
+    if (!val) continue;
+    const bool bit = ed.dx * (py - Ya) - ed.dy * (px - I128(c.proj[ed.a]->X)) + ed.tie > 0;
+    if (val > 0 ? bit : !bit) w += fc.sign[j] * val;
+  }
+  return w;
 }
 
 // Pairs the sorted crossings of one pixel into segments.
@@ -488,20 +510,42 @@ void scanClipped(const FrameContext& f, const Cell& c, const RowBands& rows, std
       int nc = 1;  // cr[0]: the near plane, if the ray starts inside
       for (int i = 0; i < c.nf; ++i) {
         const Face& fc = c.faces[i];
+        if (fc.front) {
+          // A face wholly in front: the unclipped path's exact decision and depths.
+          if (!windingAt(c, fc, x, y)) continue;
+          Crossing& q = cr[nc++];
+          if (fc.n == 3) {
+            const double h = fc.plane.rowH(y) + fc.plane.hgx * fc.plane.dx(x);
+            q.key = parallel ? h : 1.0 / h;
+            q.d = trianglePlaneDepth(c, fc, A, B, parallel);
+            if (!std::isfinite(q.d)) q.d = q.key;
+            double p[3];
+            rayPoint(A, B, q.d, parallel, p);
+            triangleRef(c, fc, p, q.r);
+          } else {
+            double u[2], v[2], d[2];
+            const int roots = patchRoots(c, fc, A, B, parallel, u, v, d);
+            if (!roots) {
+              --nc;
+              continue;
+            }
+            const int best = roots == 2 && outside(u[1], v[1]) < outside(u[0], v[0]) ? 1 : 0;
+            q.d = q.key = d[best];
+            patchRef(fc, u[best], v[best], q.r);
+          }
+          if (!(q.d > nearD)) --nc;
+          continue;
+        }
         if (fc.n == 3) {
           // The ray against the triangle's plane in eye space.
+          const double d = trianglePlaneDepth(c, fc, A, B, parallel);
+          if (!std::isfinite(d)) continue;
           const double* E0 = c.eye[fc.vert[0]];
           const double* E1 = c.eye[fc.vert[1]];
           const double* E2 = c.eye[fc.vert[2]];
           double u[3], w[3];
           for (int a = 0; a < 3; ++a) u[a] = E1[a] - E0[a], w[a] = E2[a] - E0[a];
           const double nrm[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
-          // Points of the ray: (A, B, d) or (A d, B d, d).
-          const double o[3] = {parallel ? A : 0.0, parallel ? B : 0.0, 0.0};
-          const double dir[3] = {parallel ? 0.0 : A, parallel ? 0.0 : B, 1.0};
-          const double den = nrm[0] * dir[0] + nrm[1] * dir[1] + nrm[2] * dir[2];
-          if (den == 0) continue;
-          const double d = (nrm[0] * (E0[0] - o[0]) + nrm[1] * (E0[1] - o[1]) + nrm[2] * (E0[2] - o[2])) / den;
           double p[3];
           rayPoint(A, B, d, parallel, p);
           // Inside: the three sub-triangles' normals agree with the face's.

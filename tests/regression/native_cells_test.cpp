@@ -9,6 +9,7 @@
 #include <mutex>
 
 #include "cell_scenes.hpp"
+#include "scenes.hpp"
 #include "comm/local_transport.hpp"
 #include "reference/cell_reference.hpp"
 #include "reference/reference_integrator.hpp"
@@ -234,4 +235,5 @@ TEST(NativeCells, WrongPointCountIsAnError) {
     EXPECT_NE(std::string(e.what()).find("cell 0 (hexahedron) has 9 points, needs 8"), std::string::npos) << e.what();
   }
 }
+
 
