@@ -277,15 +277,22 @@ void rayPoint(double A, double B, double d, bool parallel, double p[3]) {
   p[2] = d;
 }
 
-// Where the ray of pixel (A, B) meets triangle fc's plane in eye space (its
-// vertices in id order: the same operations from both cells sharing it).
-double trianglePlaneDepth(const Cell& c, const Face& fc, double A, double B, bool parallel) {
+// Triangle fc's normal (E1 - E0) x (E2 - E0) in eye space, its vertices in id
+// order (the same operations from both cells sharing it).
+void triangleNormal(const Cell& c, const Face& fc, double n[3]) {
   const double* E0 = c.eye[fc.vert[0]];
   const double* E1 = c.eye[fc.vert[1]];
   const double* E2 = c.eye[fc.vert[2]];
   double u[3], w[3];
   for (int a = 0; a < 3; ++a) u[a] = E1[a] - E0[a], w[a] = E2[a] - E0[a];
-  const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+  n[0] = u[1] * w[2] - u[2] * w[1], n[1] = u[2] * w[0] - u[0] * w[2], n[2] = u[0] * w[1] - u[1] * w[0];
+}
+
+// Where the ray of pixel (A, B) meets triangle fc's plane in eye space.
+double trianglePlaneDepth(const Cell& c, const Face& fc, double A, double B, bool parallel) {
+  const double* E0 = c.eye[fc.vert[0]];
+  double n[3];
+  triangleNormal(c, fc, n);
   // Points of the ray: (A, B, d) or (A d, B d, d).
   const double o[3] = {parallel ? A : 0.0, parallel ? B : 0.0, 0.0};
   const double dir[3] = {parallel ? 0.0 : A, parallel ? 0.0 : B, 1.0};
@@ -333,6 +340,31 @@ int windingAt(const Cell& c, const Face& fc, int x, int y) {
     if (val > 0 ? bit : !bit) w += fc.sign[j] * val;
   }
   return w;
+}
+
+// The one crossing of pixel (x, y)'s ray with face fc where its winding
+// number is +-1: a triangle merges by its screen-space plane's depth, exactly
+// a tetrahedron's face's (the span kernel's, from the snapped screen
+// positions), and integrates from its plane's depth in eye space; a patch
+// gives its root nearest the patch. False: the patch has no root there.
+bool crossingAt(const Cell& c, const Face& fc, int x, int y, double A, double B, bool parallel, Crossing& q) {
+  if (fc.n == 3) {
+    const double h = fc.plane.rowH(y) + fc.plane.hgx * fc.plane.dx(x);
+    q.key = parallel ? h : 1.0 / h;
+    q.d = trianglePlaneDepth(c, fc, A, B, parallel);
+    if (!std::isfinite(q.d)) q.d = q.key;
+    double p[3];
+    rayPoint(A, B, q.d, parallel, p);
+    triangleRef(c, fc, p, q.r);
+    return true;
+  }
+  double u[2], v[2], d[2];
+  const int roots = patchRoots(c, fc, A, B, parallel, u, v, d);
+  if (!roots) return false;
+  const int best = roots == 2 && outside(u[1], v[1]) < outside(u[0], v[0]) ? 1 : 0;
+  q.d = q.key = d[best];
+  patchRef(fc, u[best], v[best], q.r);
+  return true;
 }
 
 // Pairs the sorted crossings of one pixel into segments.
@@ -424,31 +456,14 @@ void scanUnclipped(const FrameContext& f, const Cell& c, const Footprint& fp, co
             int nc = 0;
             for (int i = 0; i < c.nf; ++i) {
               const Face& fc = c.faces[i];
-              if (fc.n == 3) {
-                if (!w[i]) continue;
-                // The depth it merges by is exactly a tetrahedron's face's
-                // (the span kernel's, from the snapped screen positions); the
-                // integral takes the plane's in eye space.
-                const double h = fc.plane.rowH(y) + fc.plane.hgx * fc.plane.dx(x);
-                Crossing& q = cr[nc++];
-                q.key = parallel ? h : 1.0 / h;
-                q.d = trianglePlaneDepth(c, fc, A, B, parallel);
-                if (!std::isfinite(q.d)) q.d = q.key;
-                double p[3];
-                rayPoint(A, B, q.d, parallel, p);
-                triangleRef(c, fc, p, q.r);
+              if (w[i]) {  // one crossing
+                nc += crossingAt(c, fc, x, y, A, B, parallel, cr[nc]);
                 continue;
               }
-              if (!w[i] && !fold[i]) continue;
+              if (!fold[i]) continue;
               double u[2], v[2], d[2];
               const int roots = patchRoots(c, fc, A, B, parallel, u, v, d);
-              if (w[i]) {  // one crossing: the root nearest the patch
-                if (!roots) continue;
-                const int best = roots == 2 && outside(u[1], v[1]) < outside(u[0], v[0]) ? 1 : 0;
-                Crossing& q = cr[nc++];
-                q.d = q.key = d[best];
-                patchRef(fc, u[best], v[best], q.r);
-              } else if (roots == 2 && outside(u[0], v[0]) == 0 && outside(u[1], v[1]) == 0) {
+              if (roots == 2 && outside(u[0], v[0]) == 0 && outside(u[1], v[1]) == 0) {
                 for (int r = 0; r < 2; ++r) {  // a fold: in and out through the same patch
                   Crossing& q = cr[nc++];
                   q.d = q.key = d[r];
@@ -512,40 +527,15 @@ void scanClipped(const FrameContext& f, const Cell& c, const RowBands& rows, std
         const Face& fc = c.faces[i];
         if (fc.front) {
           // A face wholly in front: the unclipped path's exact decision and depths.
-          if (!windingAt(c, fc, x, y)) continue;
-          Crossing& q = cr[nc++];
-          if (fc.n == 3) {
-            const double h = fc.plane.rowH(y) + fc.plane.hgx * fc.plane.dx(x);
-            q.key = parallel ? h : 1.0 / h;
-            q.d = trianglePlaneDepth(c, fc, A, B, parallel);
-            if (!std::isfinite(q.d)) q.d = q.key;
-            double p[3];
-            rayPoint(A, B, q.d, parallel, p);
-            triangleRef(c, fc, p, q.r);
-          } else {
-            double u[2], v[2], d[2];
-            const int roots = patchRoots(c, fc, A, B, parallel, u, v, d);
-            if (!roots) {
-              --nc;
-              continue;
-            }
-            const int best = roots == 2 && outside(u[1], v[1]) < outside(u[0], v[0]) ? 1 : 0;
-            q.d = q.key = d[best];
-            patchRef(fc, u[best], v[best], q.r);
-          }
-          if (!(q.d > nearD)) --nc;
+          if (windingAt(c, fc, x, y) && crossingAt(c, fc, x, y, A, B, parallel, cr[nc]) && cr[nc].d > nearD) ++nc;
           continue;
         }
         if (fc.n == 3) {
           // The ray against the triangle's plane in eye space.
           const double d = trianglePlaneDepth(c, fc, A, B, parallel);
           if (!std::isfinite(d)) continue;
-          const double* E0 = c.eye[fc.vert[0]];
-          const double* E1 = c.eye[fc.vert[1]];
-          const double* E2 = c.eye[fc.vert[2]];
-          double u[3], w[3];
-          for (int a = 0; a < 3; ++a) u[a] = E1[a] - E0[a], w[a] = E2[a] - E0[a];
-          const double nrm[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+          double nrm[3];
+          triangleNormal(c, fc, nrm);
           double p[3];
           rayPoint(A, B, d, parallel, p);
           // Inside: the three sub-triangles' normals agree with the face's.
