@@ -7,6 +7,8 @@ set -uo pipefail
 tetvr=${1:-build/tetvr}
 doc=${2:-"$(dirname "$0")/../docs/cli.md"}
 status=0
+# Here-strings, not pipes: under pipefail a `grep -q` that exits at its first match
+# can end the writer with SIGPIPE and turn a match into a miss.
 subs=(render info generate diff simulate plot split)
 if "$tetvr" view --help >/dev/null 2>&1; then subs+=(view); else echo "check-cli-docs: skipping view (no Python viewer here)"; fi
 for sub in "${subs[@]}"; do
@@ -17,10 +19,10 @@ for sub in "${subs[@]}"; do
   want=$(echo "$help" | grep -oE '(^|[ ,[])--[a-z][a-z0-9-]+' | grep -oE -- '--[a-z][a-z0-9-]+' | grep -v -- '--help' | sort -u)
   have=$(echo "$entry" | grep -oE -- '--[a-z][a-z0-9-]+' | sort -u)
   for o in $want; do
-    echo "$have" | grep -qx -- "$o" || { echo "check-cli-docs: tetvr $sub $o is in --help, not in docs/cli.md"; status=1; }
+    grep -qx -- "$o" <<<"$have" || { echo "check-cli-docs: tetvr $sub $o is in --help, not in docs/cli.md"; status=1; }
   done
   for o in $have; do
-    echo "$want" | grep -qx -- "$o" || { echo "check-cli-docs: docs/cli.md names tetvr $sub $o, which --help does not list"; status=1; }
+    grep -qx -- "$o" <<<"$want" || { echo "check-cli-docs: docs/cli.md names tetvr $sub $o, which --help does not list"; status=1; }
   done
 done
 [ $status = 0 ] && echo "check-cli-docs: passed (${subs[*]})"

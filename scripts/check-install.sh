@@ -79,7 +79,7 @@ CPP
   run cmake -S consumer -B consumer/build -G Ninja -DCMAKE_PREFIX_PATH="$p" > example.log 2>&1 ||
     fail "configure the consumer: $(tail -5 example.log)"
   run cmake --build consumer/build >> example.log 2>&1 || fail "build the consumer: $(tail -20 example.log)"
-  run consumer/build/consumer | grep -q "cells" || fail "the consumer did not run"
+  grep -q "cells" <<<"$(run consumer/build/consumer)" || fail "the consumer did not run"
   echo "check-install: built without MPI: a find_package(tetvr) program (tetvr::tetvr, no tetvr::mpi) built and ran"
 fi
 echo "check-install: passed"

@@ -12,5 +12,5 @@ dt=$(echo "$(date +%s.%N) - $t0" | bc)
 echo "$out" | tail -5
 if [ "$rc" -eq 0 ]; then echo "expect_failure: FAILED: exit 0"; exit 1; fi
 if [ "$rc" -eq 124 ]; then echo "expect_failure: FAILED: still running after ${TIMEOUT:-30} s"; exit 1; fi
-if ! echo "$out" | grep -qE -- "$pattern"; then echo "expect_failure: FAILED: no line matches '$pattern'"; exit 1; fi
+if ! grep -qE -- "$pattern" <<<"$out"; then echo "expect_failure: FAILED: no line matches '$pattern'"; exit 1; fi
 echo "expect_failure: passed (exit $rc after ${dt} s)"
