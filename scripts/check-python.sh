@@ -13,8 +13,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
-# ccache where there is one (CMake takes the launcher from the environment).
-if command -v ccache >/dev/null; then export CMAKE_CXX_COMPILER_LAUNCHER=ccache; fi
+# ccache where there is one (CMake takes the launcher from the environment),
+# with paths relative to the repository: the sdist, unpacked under
+# build/sdist-tmp, then compiles the same relative paths with the same flags
+# as `pip install .` and takes its objects from the cache.
+if command -v ccache >/dev/null; then export CMAKE_CXX_COMPILER_LAUNCHER=ccache CCACHE_BASEDIR=$PWD; fi
 venv=${VENV:-build/pyenv}
 py=${PYTHON:-python3}
 [ -x "$venv/bin/python" ] || "$py" -m venv "$venv"
@@ -42,9 +45,8 @@ if [ "${TETVR_SDIST_CHECK:-1}" != 0 ]; then
   sdist=$(ls build/dist/tetvr-*.tar.gz)
   sdistenv=build/sdistenv
   rm -rf "$sdistenv" build/sdist-tmp && "$py" -m venv "$sdistenv" && mkdir -p build/sdist-tmp
-  # pip unpacks the sdist under TMPDIR: a fixed one, so ccache (paths relative
-  # to it) finds the last run's objects.
-  TMPDIR=$PWD/build/sdist-tmp CCACHE_BASEDIR=$PWD/build/sdist-tmp \
+  # pip unpacks the sdist under TMPDIR: inside the repository (CCACHE_BASEDIR).
+  TMPDIR=$PWD/build/sdist-tmp \
     "$sdistenv/bin/pip" install -q --disable-pip-version-check "$sdist"
   (cd build && "$OLDPWD/$sdistenv/bin/python" - "$OLDPWD" <<'PY'
 import importlib.metadata, os, re, sys

@@ -11,6 +11,7 @@
 #   plot   build + matplotlib (tetvr plot)
 #   test   build + plot + what the Python package and its tests need (python3-dev,
 #          venv) + chromium (the viewer's browser tests: Playwright drives Debian's build)
+#          + ccache (the sdist's build reuses the objects of `pip install .`)
 #   bench  build + python3-venv (bench/python_overhead.sh)
 # (make fuzz installs clang and its fuzzer runtime itself: scripts/fuzz.sh.)
 set -euo pipefail
@@ -26,7 +27,7 @@ for target in "$@"; do
   case $target in
     build | demo) build ;;
     plot) build; add python3-matplotlib ;;
-    test) build; add python3-matplotlib python3-dev python3-venv chromium ;;
+    test) build; add python3-matplotlib python3-dev python3-venv chromium ccache ;;
     bench) build; add python3-dev python3-venv ;;
     *) echo "install-deps: unknown target '$target' (build, demo, plot, test, bench)" >&2; exit 2 ;;
   esac
