@@ -215,8 +215,14 @@ bool mayFold(const FrameContext& f, const Cell& c, const Face& fc, int x0, int x
 // The crossings of a pixel's ray with patch `fc` (at most two), from its
 // canonical corners: the 2D system G(u, v) = 0 of the ray's offsets from the
 // corners, reduced to a quadratic in u. Every cell sharing the patch runs
-// exactly these operations on the same inputs.
-int patchRoots(const Cell& c, const Face& fc, double A, double B, bool parallel, double u[2], double v[2], double d[2]) {
+// exactly these operations on the same inputs. `known`: the exact winding
+// number says the ray crosses the patch, so a discriminant below zero is
+// rounding (a grazing ray: the double root). Otherwise it means that the
+// ray's line misses the patch's surface: no root (clamped, a near miss would
+// become a crossing, and in a clipped cell a ray starting outside it one
+// starting inside).
+int patchRoots(const Cell& c, const Face& fc, double A, double B, bool parallel, bool known, double u[2], double v[2],
+               double d[2]) {
   double g[4][2], dep[4];
   for (int k = 0; k < 4; ++k) {
     const double* e = c.eye[fc.vert[k]];
@@ -237,7 +243,10 @@ int patchRoots(const Cell& c, const Face& fc, double A, double B, bool parallel,
     us[n++] = -qc / qb;
   } else {
     double disc = qb * qb - 4 * qa * qc;
-    if (disc < 0) disc = 0;  // (a grazing ray: the double root)
+    if (disc < 0) {
+      if (!known) return 0;
+      disc = 0;
+    }
     const double t = -0.5 * (qb + std::copysign(std::sqrt(disc), qb));
     us[n++] = t / qa;
     if (t != 0) us[n++] = qc / t;
@@ -359,7 +368,7 @@ bool crossingAt(const Cell& c, const Face& fc, int x, int y, double A, double B,
     return true;
   }
   double u[2], v[2], d[2];
-  const int roots = patchRoots(c, fc, A, B, parallel, u, v, d);
+  const int roots = patchRoots(c, fc, A, B, parallel, true, u, v, d);
   if (!roots) return false;
   const int best = roots == 2 && outside(u[1], v[1]) < outside(u[0], v[0]) ? 1 : 0;
   q.d = q.key = d[best];
@@ -462,7 +471,7 @@ void scanUnclipped(const FrameContext& f, const Cell& c, const Footprint& fp, co
               }
               if (!fold[i]) continue;
               double u[2], v[2], d[2];
-              const int roots = patchRoots(c, fc, A, B, parallel, u, v, d);
+              const int roots = patchRoots(c, fc, A, B, parallel, false, u, v, d);
               if (roots == 2 && outside(u[0], v[0]) == 0 && outside(u[1], v[1]) == 0) {
                 for (int r = 0; r < 2; ++r) {  // a fold: in and out through the same patch
                   Crossing& q = cr[nc++];
@@ -555,7 +564,7 @@ void scanClipped(const FrameContext& f, const Cell& c, const RowBands& rows, std
           continue;
         }
         double u[2], v[2], d[2];
-        const int roots = patchRoots(c, fc, A, B, parallel, u, v, d);
+        const int roots = patchRoots(c, fc, A, B, parallel, false, u, v, d);
         for (int r = 0; r < roots; ++r) {
           if (outside(u[r], v[r]) > 0 || !(d[r] > nearD)) continue;
           Crossing& q = cr[nc++];

@@ -92,6 +92,38 @@ TEST(NativeCells, HybridMeshMatchesTheReference) {
   compareWithReference(Scene("hybrid", test::hybridMesh(3, true)), 40, 40, 5e-5);
 }
 
+// The camera inside the mesh: cells crossing the near plane take the clipped
+// path (faces with a node behind the plane solved in floating point, a ray
+// with an odd number of crossings starting at the near plane). Curved
+// hexahedra (perspective, and orthographic: the camera plane cuts the mesh),
+// curved wedges and pyramids, and the hybrid mesh of hexahedra, pyramids and
+// tetrahedra. (Measured: within 6e-7.)
+TEST(NativeCells, CameraInsideMatchesTheReference) {
+  Scene scenes[] = {Scene("curved.inside", test::curvedHexGrid(4, 0.09)), Scene("wedges.inside", test::wedgeLayer(3, 2, true)),
+                    Scene("pyramids.inside", test::pyramidLayer(3, 2, true)), Scene("hybrid.inside", test::hybridMesh(3, true))};
+  for (const Scene& s : scenes) {
+    for (bool parallel : {false, true}) {
+      if (parallel && s.name != "curved.inside") continue;
+      Camera cam = test::insideCamera(s.bounds);
+      cam.parallel = parallel;
+      cam.parallelScale = 0.3 * s.bounds.diagonal();
+      constexpr int W = 48, H = 40;
+      Renderer r(s.mesh, options(W, H));
+      FrameStats st;
+      const Image got = r.render(cam, s.tf, &st);
+      const std::string name = s.name + (parallel ? ".ortho" : ".persp");
+      EXPECT_GT(st.clippedCells, 0u) << name << ": some cells should cross the near plane";
+      const Image want = test::referenceRenderCells(s.cells, cam, s.tf, W, H);
+      double cover = 0;
+      for (size_t i = 3; i < want.rgba.size(); i += 4) cover += want.rgba[i] > 0.01;
+      EXPECT_GT(cover, 0.5 * W * H) << name << ": the mesh should fill most of the image";
+      auto d = test::expectImagesClose(got, want, name, 1e-5, 100.0);
+      std::cout << name << ": max " << d.maxAbs << ", mean " << d.meanAbs << ", PSNR " << d.psnr << " dB, "
+                << st.clippedCells << " cells clipped\n";
+    }
+  }
+}
+
 TEST(NativeCells, CellDataMatchesTheReference) {
   Scene s("curved.cells", test::curvedHexGrid(4, 0.09));
   s.mesh = tetrahedralize(s.grid, {"cellfield", false});
