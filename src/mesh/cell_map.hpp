@@ -73,6 +73,28 @@ inline double det3(const double J[3][3]) {
          J[0][2] * (J[1][0] * J[2][1] - J[1][1] * J[2][0]);
 }
 
+// x(r) alone.
+inline void mapPoint(const double a[8][3], const double r[3], double x[3]) {
+  const double u = r[0], v = r[1], w = r[2];
+  for (int i = 0; i < 3; ++i)
+    x[i] = a[0][i] + a[1][i] * u + a[2][i] * v + a[3][i] * w + a[4][i] * (u * v) + a[5][i] * (v * w) +
+           a[6][i] * (u * w) + a[7][i] * (u * v * w);
+}
+
+// Solves J x = b through the adjugate (one determinant, not Cramer's four).
+// False where J is singular.
+inline bool solve3(const double J[3][3], const double b[3], double x[3]) {
+  const double c0 = J[1][1] * J[2][2] - J[1][2] * J[2][1], c1 = J[1][2] * J[2][0] - J[1][0] * J[2][2],
+               c2 = J[1][0] * J[2][1] - J[1][1] * J[2][0];
+  const double d = J[0][0] * c0 + J[0][1] * c1 + J[0][2] * c2;
+  if (!(std::fabs(d) > 0)) return false;
+  const double inv = 1.0 / d;
+  x[0] = (c0 * b[0] + (J[0][2] * J[2][1] - J[0][1] * J[2][2]) * b[1] + (J[0][1] * J[1][2] - J[0][2] * J[1][1]) * b[2]) * inv;
+  x[1] = (c1 * b[0] + (J[0][0] * J[2][2] - J[0][2] * J[2][0]) * b[1] + (J[0][2] * J[1][0] - J[0][0] * J[1][2]) * b[2]) * inv;
+  x[2] = (c2 * b[0] + (J[0][1] * J[2][0] - J[0][0] * J[2][1]) * b[1] + (J[0][0] * J[1][1] - J[0][1] * J[1][0]) * b[2]) * inv;
+  return true;
+}
+
 // Whether r lies in the reference cell, within `tol`.
 inline bool insideReference(CellShape k, const double r[3], double tol) {
   if (r[2] < -tol || r[2] > 1 + tol || r[0] < -tol || r[1] < -tol) return false;
@@ -81,22 +103,17 @@ inline bool insideReference(CellShape k, const double r[3], double tol) {
 
 // Newton's method for x(r) = p from the guess in r. True when it converged:
 // a step below `tol` in reference units (the point is then within about
-// tol^2 times the map's curvature), within 30 iterations.
-inline bool invertMap(const double a[8][3], const double p[3], double r[3], double tol = 1e-12) {
+// tol^2 times the map's curvature), within 30 iterations. `kappa`, where
+// known: a bound on Newton's contraction, the error after a step of size h
+// being at most kappa h^2; a step with kappa h^2 below tol^2 converged too
+// (one iteration fewer).
+inline bool invertMap(const double a[8][3], const double p[3], double r[3], double tol = 1e-12, double kappa = 0) {
   for (int it = 0; it < 30; ++it) {
     double x[3], J[3][3];
     evalMap(a, r, x, J);
     const double f[3] = {p[0] - x[0], p[1] - x[1], p[2] - x[2]};
-    const double d = det3(J);
-    if (!(std::fabs(d) > 0)) return false;
-    // Cramer's rule for J dr = f.
     double dr[3];
-    for (int j = 0; j < 3; ++j) {
-      double M[3][3];
-      for (int i = 0; i < 3; ++i)
-        for (int k = 0; k < 3; ++k) M[i][k] = k == j ? f[i] : J[i][k];
-      dr[j] = det3(M) / d;
-    }
+    if (!solve3(J, f, dr)) return false;
     double step = 0;
     for (int j = 0; j < 3; ++j) {
       // Damped: the reference cell has unit size, a larger step overshoots.
@@ -105,7 +122,7 @@ inline bool invertMap(const double a[8][3], const double p[3], double r[3], doub
       const double size = std::fabs(dr[j]);
       step = size > step ? size : step;
     }
-    if (step < tol) return true;
+    if (step < tol || (kappa > 0 && kappa * step * step < tol * tol && step < 0.5)) return true;
   }
   return false;
 }

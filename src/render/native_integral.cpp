@@ -24,6 +24,7 @@
 
 #include "mesh/cell_map.hpp"
 #include "render/native_cell.hpp"
+#include "transfer/attenuation.hpp"
 
 namespace tetvr::render {
 namespace {
@@ -31,6 +32,10 @@ namespace {
 using transfer::PreIntegrator;
 
 constexpr double kColourTolerance = 1e-7;
+// Up to this many chords, a cut takes the closed form on each (cheaper than
+// the Gauss-Legendre rules and their exponentials: a thin chord is a short
+// polynomial).
+constexpr int kMaxChords = 4;
 
 // A polynomial c0 + c1 w + ... + c4 w^4 on w in [0, 1].
 struct Poly {
@@ -41,9 +46,20 @@ struct Poly {
     return w * (c[0] + w * (c[1] / 2 + w * (c[2] / 3 + w * (c[3] / 4 + w * (c[4] / 5)))));
   }
   double slope(double w) const { return c[1] + w * (2 * c[2] + w * (3 * c[3] + w * (4 * c[4]))); }
+  // An enclosure of p over [0, 1]: the least and greatest of its Bernstein
+  // coefficients.
+  void range(double& lo, double& hi) const {
+    const double b[5] = {c[0], c[0] + c[1] / 4, c[0] + c[1] / 2 + c[2] / 6, c[0] + 0.75 * c[1] + c[2] / 2 + c[3] / 4,
+                         c[0] + c[1] + c[2] + c[3] + c[4]};
+    lo = hi = b[0];
+    for (int k = 1; k < 5; ++k) lo = std::min(lo, b[k]), hi = std::max(hi, b[k]);
+  }
   // A bound on |p''| over [0, 1].
   double curvature() const { return 2 * std::fabs(c[2]) + 6 * std::fabs(c[3]) + 12 * std::fabs(c[4]); }
-  double nonlinear() const { return std::fabs(c[2]) + std::fabs(c[3]) + std::fabs(c[4]); }
+  // A bound on how far p strays from its chord over [0, 1]: the maxima of
+  // |w^2 - w|, |w^3 - w| and |w^4 - w| there are 1/4, 2/(3 sqrt 3) and
+  // 3/4^(4/3) (0.3849, 0.4725).
+  double chordDeviation() const { return 0.25 * std::fabs(c[2]) + 0.385 * std::fabs(c[3]) + 0.4725 * std::fabs(c[4]); }
 };
 
 // The quartic through v at w = 0, 1/4, 1/2, 3/4, 1.
@@ -90,15 +106,7 @@ double fieldAt(const NativeField& c, const double r[3]) { return mesh::evalMonom
 bool tangent(const NativeField& cell, const double r[3], const double dp[3], double t[3]) {
   double x[3], J[3][3];
   mesh::evalMap(cell.map, r, x, J);
-  const double d = mesh::det3(J);
-  if (!(std::fabs(d) > 0)) return false;
-  for (int j = 0; j < 3; ++j) {
-    double M[3][3];
-    for (int i = 0; i < 3; ++i)
-      for (int k = 0; k < 3; ++k) M[i][k] = k == j ? dp[i] : J[i][k];
-    t[j] = mesh::det3(M) / d;
-  }
-  return true;
+  return mesh::solve3(J, dp, t);
 }
 
 void model(const NativeField& cell, const Ray& ray, double u0, double u1, const double r0[3], const double r1[3],
@@ -110,9 +118,20 @@ void model(const NativeField& cell, const Ray& ray, double u0, double u1, const 
   // coordinates stay linear within what the field's tolerance allows.
   double extent = 0;
   for (int a = 0; a < 3; ++a) extent = std::max(extent, std::fabs(r1[a] - r0[a]));
-  const bool linear = cell.affine || cell.bend * extent * extent * cell.gradient <= 0.25 * tolS;
+  bool linear = cell.affine || cell.bend * extent * extent * cell.gradient <= 0.25 * tolS;
+  if (!linear) {
+    // The bound failed; the map's residual at the linear midpoint (through
+    // |J^-1|, as for the cubic below) may still show them linear enough.
+    double p[3], rm[3], x[3];
+    ray.point(0.5 * (u0 + u1), p);
+    for (int a = 0; a < 3; ++a) rm[a] = 0.5 * (r0[a] + r1[a]);
+    mesh::mapPoint(cell.map, rm, x);
+    double res = 0;
+    for (int a = 0; a < 3; ++a) res = std::max(res, std::fabs(x[a] - p[a]));
+    linear = cell.inverse * res * cell.gradient <= 0.25 * tolS;
+  }
   const double tolR = std::min(1e-4, std::max(1e-12, std::sqrt(0.1 * tolS / std::max(cell.gradient, 1e-300))));
-  double t0[3], t1[3];
+  double t0[3] = {0, 0, 0}, t1[3] = {0, 0, 0};
   bool hermite = false;
   if (!linear) {
     double p0[3], p1[3], dp[3];
@@ -134,9 +153,9 @@ void model(const NativeField& cell, const Ray& ray, double u0, double u1, const 
     // The cubic's error, from the map's residual at the midpoint (through
     // |J^-1|): within the tolerance, the cubic's points stand; else Newton's
     // method from them.
-    double p[3], x[3], J[3][3];
+    double p[3], x[3];
     ray.point(0.5 * (u0 + u1), p);
-    mesh::evalMap(cell.map, r[2], x, J);
+    mesh::mapPoint(cell.map, r[2], x);
     double res = 0;
     for (int a = 0; a < 3; ++a) res = std::max(res, std::fabs(x[a] - p[a]));
     if (!hermite || cell.inverse * res * cell.gradient > 0.25 * tolS) {
@@ -145,7 +164,9 @@ void model(const NativeField& cell, const Ray& ray, double u0, double u1, const 
         double guess[3] = {r[k][0], r[k][1], r[k][2]};
         // (As accurate as the field's tolerance needs: a step below tolR
         // leaves an error of order tolR^2.)
-        if (!mesh::invertMap(cell.map, p, r[k], tolR)) std::copy(guess, guess + 3, r[k]);
+        // (Newton's error after a step h is at most |J^-1| max|x''| h^2 / 2,
+        // below 12 bend h^2.)
+        if (!mesh::invertMap(cell.map, p, r[k], tolR, 12 * cell.bend)) std::copy(guess, guess + 3, r[k]);
       }
     }
   }
@@ -250,6 +271,25 @@ struct Cut {
   }
 };
 
+// The tolerance on s within TF interval k for a segment of length L: as
+// integrateNative's tolS, from the interval's own extinction and colour and
+// their slopes (0 for the clamped end intervals: they are constant).
+double cutTolerance(const PreIntegrator& pre, int k, double L) {
+  const auto& b = pre.breaks();
+  if (k <= 0 || k >= int(b.size())) return 0;
+  const PreIntegrator::Interval& iv = pre.interval(k);
+  const double w = b[size_t(k)] - b[size_t(k - 1)];
+  auto larger = [](double p, double q) { return p > q ? p : q; };
+  const double tau = larger(std::fabs(iv.t), std::fabs(iv.t + iv.dt * w)), dt = std::fabs(iv.dt);
+  double c = 0, dc = 0;
+  for (int j = 0; j < 3; ++j) {
+    c = larger(c, larger(std::fabs(iv.c[j]), std::fabs(iv.c[j] + iv.dc[j] * w)));
+    dc = larger(dc, std::fabs(iv.dc[j]));
+  }
+  const double K = L * larger(dt, dc * tau + c * dt);
+  return K > 0 ? kColourTolerance / K : 1e300;
+}
+
 // Composites premultiplied (C, 1 - T) of a cut behind what is already there.
 void composite(double C[3], double& T, const double c[3], double alpha) {
   for (int k = 0; k < 3; ++k) C[k] += T * c[k];
@@ -260,39 +300,67 @@ void integratePiece(const PreIntegrator& pre, const Piece& pc, double L, double 
                     double& T) {
   const Poly& p = pc.p;
   const double len = L * (pc.u1 - pc.u0);
-  if (p.nonlinear() <= tolS) {  // linear within the tolerance: the closed form
+  if (p.chordDeviation() <= tolS) {  // linear within the tolerance: the closed form
     float out[4];
     pre.integrate(p(0), p(1), len, out);
     const double c[3] = {out[0], out[1], out[2]};
     composite(C, T, c, out[3]);
     return;
   }
-  double cuts[66] = {0.0};
+  double cuts[66];
+  cuts[0] = 0.0;
   int ncuts = 1;
   if (interval < 0) {
-    // The control points within the polynomial's range (its samples, and
-    // its second derivative for what lies between them).
-    double lo = p(0), hi = lo;
-    for (int i = 1; i <= 16; ++i) lo = std::min(lo, p(i / 16.0)), hi = std::max(hi, p(i / 16.0));
-    const double margin = p.curvature() / (8.0 * 16 * 16);
+    // The control points within the polynomial's range: its Bernstein
+    // coefficients on [0, 1] enclose it.
+    double lo, hi;
+    p.range(lo, hi);
+    const double margin = 1e-12 * (std::fabs(lo) + std::fabs(hi));
     const auto& b = pre.breaks();
     for (auto it = std::lower_bound(b.begin(), b.end(), lo - margin); it != b.end() && *it <= hi + margin; ++it)
       crossings(p, *it, cuts, ncuts, 64);
   }
   cuts[ncuts++] = 1.0;
   std::sort(cuts, cuts + ncuts);
+  const double curvature = p.curvature();
   for (int i = 0; i + 1 < ncuts; ++i) {
     const double wa = cuts[i], wb = cuts[i + 1];
     if (!(wb > wa)) continue;
     const int k = interval >= 0 ? interval : pre.intervalIndex(p(0.5 * (wa + wb)));
-    const Cut cut{&p, &pre.interval(k), wa, wb, len};
-    const double D = cut.depth(wb), alpha = -std::expm1(-D);
-    double c[3];
-    if (cut.iv->dt == 0 && cut.iv->dc[0] == 0 && cut.iv->dc[1] == 0 && cut.iv->dc[2] == 0) {
-      for (int j = 0; j < 3; ++j) c[j] = cut.iv->c[j] * alpha;  // constant colour and extinction
-    } else {
-      cut.adapt(wa, wb, kColourTolerance, 0, c);
+    const PreIntegrator::Interval& iv = pre.interval(k);
+    if (iv.dt == 0 && iv.dc[0] == 0 && iv.dc[1] == 0 && iv.dc[2] == 0) {  // constant colour and extinction
+      const double alpha = -std::expm1(-len * (wb - wa) * iv.t);
+      const double c[3] = {iv.c[0] * alpha, iv.c[1] * alpha, iv.c[2] * alpha};
+      composite(C, T, c, alpha);
+      continue;
     }
+    // Where a few chords follow the polynomial within the tolerance (a chord
+    // over a stretch h strays from it by at most h^2 max|p''| / 8): the
+    // closed form on each, in double. The tolerance on s here comes from
+    // this interval's own slopes (the cut's share of the segment's 1e-7 by
+    // length, as tolS from the whole TF's), at least tolS.
+    const double tolCut = std::max(tolS, cutTolerance(pre, k, L));
+    const double chords = (wb - wa) * std::sqrt(curvature / (8 * tolCut));
+    if (chords <= kMaxChords) {
+      const int m = std::max(1, int(std::ceil(chords)));
+      const double h = (wb - wa) / m;
+      double sa = p(wa);
+      for (int j = 1; j <= m; ++j) {
+        const double sb = j == m ? p(wb) : p(wa + j * h);
+        const double dF = sa - iv.s0, dB = sb - iv.s0;
+        const transfer::Attenuation at =
+            transfer::attenuation((iv.t + iv.dt * dF) * (len * h), (iv.t + iv.dt * dB) * (len * h));
+        const double w0 = at.P + at.Q, w1 = dF * at.P + dB * at.Q;
+        const double c[3] = {iv.c[0] * w0 + iv.dc[0] * w1, iv.c[1] * w0 + iv.dc[1] * w1, iv.c[2] * w0 + iv.dc[2] * w1};
+        composite(C, T, c, at.A);
+        sa = sb;
+      }
+      continue;
+    }
+    const Cut cut{&p, &iv, wa, wb, len};
+    const double alpha = -std::expm1(-cut.depth(wb));
+    double c[3];
+    cut.adapt(wa, wb, kColourTolerance, 0, c);
     composite(C, T, c, alpha);
   }
 }
@@ -312,7 +380,9 @@ void integrateNative(const PreIntegrator& pre, const NativeField& cell, const Na
   // colour (L (max|dc/ds| max tau + max c max|dtau/ds|) ds) below 1e-7.
   const auto& x = pre.extremes();
   const double K = L * std::max(x.dtau, x.dc * x.tau + x.c * x.dtau);
-  const double tolS = K > 0 ? kColourTolerance / K : 1e300;
+  double tolS = K > 0 ? kColourTolerance / K : 1e300;
+  // A cell within one TF interval: that interval's slopes bound the effect.
+  if (cell.interval >= 0) tolS = std::max(tolS, cutTolerance(pre, cell.interval, L));
   const Ray ray{A, B, parallel, s.dIn, s.dOut};
   Pieces pieces;
   model(cell, ray, 0.0, 1.0, s.rIn, s.rOut, tolS, 0, pieces);
