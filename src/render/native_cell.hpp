@@ -54,7 +54,12 @@ struct NativeField {
   bool constant;     // cell data
   int shape;         // mesh::CellShape
   int interval;      // the TF interval holding every value of the cell (PreIntegrator::commonInterval), or -1
+  double slope;      // that interval's intervalSlope(), or -1
 };
+// How much colour and opacity per unit length move with the scalar in TF
+// interval k: max(|dtau/ds|, max|dc/ds| max tau + max c |dtau/ds|) over the
+// interval; 0 for the clamped end intervals (constant); -1 for none.
+double intervalSlope(const transfer::PreIntegrator& pre, int k);
 // The premultiplied RGBA of segment `s` on the ray of pixel (A, B) (eye-space
 // offsets, see ViewTransform::rayA), `rayLength` world units per unit depth.
 void integrateNative(const transfer::PreIntegrator& pre, const NativeField& cell, const NativeSegment& s, double A,

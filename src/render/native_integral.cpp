@@ -271,22 +271,12 @@ struct Cut {
   }
 };
 
-// The tolerance on s within TF interval k for a segment of length L: as
-// integrateNative's tolS, from the interval's own extinction and colour and
-// their slopes (0 for the clamped end intervals: they are constant).
-double cutTolerance(const PreIntegrator& pre, int k, double L) {
-  const auto& b = pre.breaks();
-  if (k <= 0 || k >= int(b.size())) return 0;
-  const PreIntegrator::Interval& iv = pre.interval(k);
-  const double w = b[size_t(k)] - b[size_t(k - 1)];
-  auto larger = [](double p, double q) { return p > q ? p : q; };
-  const double tau = larger(std::fabs(iv.t), std::fabs(iv.t + iv.dt * w)), dt = std::fabs(iv.dt);
-  double c = 0, dc = 0;
-  for (int j = 0; j < 3; ++j) {
-    c = larger(c, larger(std::fabs(iv.c[j]), std::fabs(iv.c[j] + iv.dc[j] * w)));
-    dc = larger(dc, std::fabs(iv.dc[j]));
-  }
-  const double K = L * larger(dt, dc * tau + c * dt);
+// The tolerance on s for a segment of length L in a TF interval of this
+// intervalSlope(): as integrateNative's tolS from the interval's own slopes
+// (none: 0).
+double slopeTolerance(double slope, double L) {
+  if (slope < 0) return 0;
+  const double K = L * slope;
   return K > 0 ? kColourTolerance / K : 1e300;
 }
 
@@ -339,7 +329,7 @@ void integratePiece(const PreIntegrator& pre, const Piece& pc, double L, double 
     // closed form on each, in double. The tolerance on s here comes from
     // this interval's own slopes (the cut's share of the segment's 1e-7 by
     // length, as tolS from the whole TF's), at least tolS.
-    const double tolCut = std::max(tolS, cutTolerance(pre, k, L));
+    const double tolCut = interval >= 0 ? tolS : std::max(tolS, slopeTolerance(intervalSlope(pre, k), L));
     const double chords = (wb - wa) * std::sqrt(curvature / (8 * tolCut));
     if (chords <= kMaxChords) {
       const int m = std::max(1, int(std::ceil(chords)));
@@ -367,6 +357,21 @@ void integratePiece(const PreIntegrator& pre, const Piece& pc, double L, double 
 
 }  // namespace
 
+double intervalSlope(const PreIntegrator& pre, int k) {
+  const auto& b = pre.breaks();
+  if (k <= 0 || k >= int(b.size())) return 0;
+  const PreIntegrator::Interval& iv = pre.interval(k);
+  const double w = b[size_t(k)] - b[size_t(k - 1)];
+  auto larger = [](double p, double q) { return p > q ? p : q; };
+  const double tau = larger(std::fabs(iv.t), std::fabs(iv.t + iv.dt * w)), dt = std::fabs(iv.dt);
+  double c = 0, dc = 0;
+  for (int j = 0; j < 3; ++j) {
+    c = larger(c, larger(std::fabs(iv.c[j]), std::fabs(iv.c[j] + iv.dc[j] * w)));
+    dc = larger(dc, std::fabs(iv.dc[j]));
+  }
+  return larger(dt, dc * tau + c * dt);
+}
+
 void integrateNative(const PreIntegrator& pre, const NativeField& cell, const NativeSegment& s, double A, double B,
                      bool parallel, double rayLength, float rgba[4]) {
   double L = (s.dOut - s.dIn) * rayLength;
@@ -382,7 +387,7 @@ void integrateNative(const PreIntegrator& pre, const NativeField& cell, const Na
   const double K = L * std::max(x.dtau, x.dc * x.tau + x.c * x.dtau);
   double tolS = K > 0 ? kColourTolerance / K : 1e300;
   // A cell within one TF interval: that interval's slopes bound the effect.
-  if (cell.interval >= 0) tolS = std::max(tolS, cutTolerance(pre, cell.interval, L));
+  if (cell.interval >= 0) tolS = std::max(tolS, slopeTolerance(cell.slope, L));
   const Ray ray{A, B, parallel, s.dIn, s.dOut};
   Pieces pieces;
   model(cell, ray, 0.0, 1.0, s.rIn, s.rOut, tolS, 0, pieces);

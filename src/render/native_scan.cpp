@@ -85,6 +85,7 @@ void setUp(const FrameContext& f, const uint32_t slot[8], int vtkType, const flo
   double smin = s[0][0], smax = smin;
   for (int k = 1; k < 8; ++k) smin = std::min(smin, s[k][0]), smax = std::max(smax, s[k][0]);
   c.field.interval = f.pre->commonInterval(smin, smax);
+  c.field.slope = c.field.interval >= 0 ? intervalSlope(*f.pre, c.field.interval) : -1;
   // Affine (a parallelepiped, a voxel, a wedge with parallel triangles): the
   // map's non-linear coefficients vanish, up to the rounding of the float
   // node positions (1e-6 of the linear ones: the reference coordinates along
