@@ -2,12 +2,14 @@
 // its cells' own fields (native), split into tetrahedra (--split-cells) and
 // by the float64 cell reference (tests/reference/cell_reference.hpp), at the
 // iso view: max abs error and PSNR of native and split against the
-// reference, and of split against native (what a user of a split sees).
+// reference, and of split against native (what a user of a split sees);
+// and with the camera inside the mesh.
 //   tetvr_cell_accuracy SIZE [BLUNTFIN_XYZ Q OXYGEN_XYZ Q COMBUSTOR_XYZ Q]
 #include <cstdio>
 #include <iostream>
 
 #include "cell_scenes.hpp"
+#include "scenes.hpp"
 #include "reference/cell_reference.hpp"
 #include "tetvr/renderer.hpp"
 
@@ -59,7 +61,7 @@ UnstructuredGrid crop(const UnstructuredGrid& g, double fraction) {
   return out;
 }
 
-void report(const std::string& name, UnstructuredGrid g, const std::string& field, int size) {
+void report(const std::string& name, UnstructuredGrid g, const std::string& field, int size, bool inside = false) {
   for (double& x : g.points) x = double(float(x));
   for (auto& a : g.pointData)
     for (double& v : a.values) v = double(float(v));
@@ -69,7 +71,7 @@ void report(const std::string& name, UnstructuredGrid g, const std::string& fiel
   const double w = mesh.scalarMax - mesh.scalarMin, lo = mesh.scalarMin;
   tf.opacity = {{lo, 0.05}, {lo + 0.3 * w, 0.3}, {lo + 0.45 * w, 0.9}, {lo + 0.6 * w, 0.2}, {lo + w, 0.7}};
   tf.unitDistance = b.diagonal() / 5.0;
-  const Camera cam = presetCamera("iso", b, false);
+  const Camera cam = inside ? test::insideCamera(b) : presetCamera("iso", b, false);
   RenderOptions o;
   o.width = o.height = size, o.earlyTermination = 1.0;
   const Image native = Renderer(mesh, o).render(cam, tf);
@@ -91,6 +93,10 @@ int main(int argc, char** argv) {
     report("curved hexahedra", test::curvedHexGrid(6, 0.09), "field", size);
     report("curved wedges", test::wedgeLayer(4, 3, true), "field", size);
     report("curved pyramids", test::pyramidLayer(4, 2, true), "field", size);
+    report("hybrid (hex, pyr, tet)", test::hybridMesh(4, true), "field", size);
+    // The camera inside the mesh (cells clipped at the near plane).
+    report("curved hex, inside", test::curvedHexGrid(6, 0.09), "field", size, true);
+    report("hybrid, inside", test::hybridMesh(4, true), "field", size, true);
     const char* names[3] = {"Blunt Fin (crop)", "Oxygen Post (crop)", "Combustor (crop)"};
     const double fraction[3] = {0.3, 0.3, 0.3};
     for (int i = 0; i < 3 && argc > 3 + 2 * i; ++i) {
