@@ -239,3 +239,13 @@ add_test(NAME mpi.errors_once.np3
 set_tests_properties(mpi.errors_once.np3 PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2
                      PASS_REGULAR_EXPRESSION "errors_once: all passed")
 # ---- end harden -------------------------------------------------------------
+
+# ---- coopread (issue 23 item 3): one .vtu read by every rank --------------
+add_executable(tetvr_coop_vtu_writer mpi/coop_vtu_writer.cpp)
+target_link_libraries(tetvr_coop_vtu_writer PRIVATE tetvr tetvr_warnings)
+add_test(NAME mpi.coop_read
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/coop_read_check.sh $<TARGET_FILE:tetvr_cli>
+                 $<TARGET_FILE:tetvr_coop_vtu_writer> ${MPIEXEC_EXECUTABLE} ${TETVR_DATA_DIR} ${PROJECT_SOURCE_DIR}/share
+                 ${CMAKE_CURRENT_BINARY_DIR}/output/coop_read)
+set_tests_properties(mpi.coop_read PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2
+                     PASS_REGULAR_EXPRESSION "coop_read_check: all passed")

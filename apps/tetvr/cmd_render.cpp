@@ -219,6 +219,7 @@ void addRender(CLI::App& app) {
     SeriesReader series(rd, world);
     MeshShare share = series.read(steps[0], qs.empty() ? std::string() : qs[0]);
     if (root) {
+      if (!share.note.empty()) std::cerr << "tetvr: warning: " << share.note << "\n";
       if (share.report.fieldFromCells)
         std::cerr << "tetvr: note: cell array '" << share.report.field << "' rendered "
                   << (share.report.cellToPoint ? "averaged onto the points\n" : "constant per cell\n");

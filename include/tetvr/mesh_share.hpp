@@ -1,8 +1,11 @@
 // Reading a mesh file collectively: each rank gets its share. A .pvtu's
 // pieces (or a multi-piece .vtu's) are divided among the ranks in contiguous
-// runs and each rank reads only its own, so no rank ever holds the whole
-// mesh; any other file is read by rank 0 alone (and the renderer then
-// scatters it round robin).
+// runs and each rank reads only its own; a one-piece .vtu with appended
+// data (raw or zlib) is read cooperatively: each rank decodes its share of
+// the cells and the blocks of the points they use. So no rank ever holds
+// the whole mesh. Any other file (legacy .vtk, inline or ascii .vtu, .off,
+// PLOT3D) is read by rank 0 alone, and the renderer then scatters it round
+// robin; `note` then says so (docs/parallel.md, "Reading under mpiexec").
 #pragma once
 #include <string>
 #include <vector>
@@ -22,6 +25,7 @@ struct MeshShare {
   TetrahedralizeReport report;      // this rank's pieces
   size_t pieces = 0;                // pieces this rank read (0 or 1 for a plain file)
   std::vector<UnstructuredGrid> grids;  // kept when asked (for other fields of the same mesh)
+  std::string note;                 // for the user, the same on every rank: why rank 0 read it alone
 
   // Views of the above for the Renderer (valid while this share lives).
   MeshPart part() const;

@@ -1,4 +1,5 @@
-// Collective reading: plain files on rank 0, pieces spread over the ranks.
+// Collective reading: pieces spread over the ranks, a one-piece .vtu read
+// in shares by every rank (mesh/vtu_share.hpp), other files on rank 0.
 #include "tetvr/mesh_share.hpp"
 
 #include <algorithm>
@@ -7,6 +8,7 @@
 #include <cstring>
 
 #include "mesh/pvtu_piece.hpp"
+#include "mesh/vtu_share.hpp"
 
 namespace tetvr {
 
@@ -83,7 +85,7 @@ void readPieces(MeshShare& share, const std::string& path, const ReadOptions& op
       idx = readPvtuIndex(path);
       total = int(idx.pieces.size());
     } else {
-      readVtuPieces(path, 0, 0, &total);  // (counts the pieces)
+      total = mesh::probeVtu(path).pieces;
     }
   });
   double n = double(total);
@@ -337,20 +339,33 @@ MeshShare SeriesReader::read(const std::string& path, const std::string& q) {
 MeshShare readMeshShare(const std::string& path, const ReadOptions& options, Transport& t) {
   MeshShare share;
   share.path = path;
+  const int P = t.size();
+  std::string alone;  // why rank 0 reads the file alone (P > 1)
   if (options.q.empty() && (endsWith(path, ".pvtu") || endsWith(path, ".vtu"))) {
-    int pieces = 1;
+    mesh::VtuLayout layout;
+    layout.pieces = 1;
     if (endsWith(path, ".vtu")) {
-      rootOrFail(t, [&] { readVtuPieces(path, 0, 0, &pieces); });
-      double n = pieces;
-      t.broadcast(std::span<double>(&n, 1), 0);
-      pieces = int(n);
+      rootOrFail(t, [&] { layout = mesh::probeVtu(path); });
+      double n[2] = {double(layout.pieces), layout.shareable ? 1.0 : 0.0};
+      t.broadcast(std::span<double>(n, 2), 0);
+      layout.pieces = int(n[0]), layout.shareable = n[1] > 0;
+      layout.why = t.broadcastString(layout.why, 0);
     }
-    if (endsWith(path, ".pvtu") || (pieces > 1 && t.size() > 1)) {
+    if (endsWith(path, ".pvtu") || (layout.pieces > 1 && P > 1)) {
       readPieces(share, path, options, t);
       share.report.field = share.mesh.field;
       return share;
     }
+    if (P > 1 && layout.shareable && !options.tetrahedralize.mergePoints) {
+      mesh::readSharedVtu(share, path, options, t);
+      return share;
+    }
+    alone = layout.shareable ? "merging points (--merge-points) needs the whole mesh" : layout.why;
+  } else {
+    alone = "only .vtu and .pvtu files are read by every rank";
   }
+  if (P > 1)
+    share.note = path + " is read by rank 0 alone (" + alone + "): rank 0 holds the whole mesh; `tetvr split` writes it as a .pvtu whose pieces every rank reads";
   rootOrFail(t, [&] {
     UnstructuredGrid g = options.q.empty() ? readMesh(path) : readPlot3d(path, options.q);
     share.mesh = tetrahedralize(g, options.tetrahedralize, &share.report);

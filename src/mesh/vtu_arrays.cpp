@@ -1,12 +1,14 @@
 #include "mesh/vtu_arrays.hpp"
 
 #include <libdeflate.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <memory>
 #include <type_traits>
+#include <vector>
 
 #include "render/worker_pool.hpp"
 #include "tetvr/types.hpp"
@@ -140,6 +142,40 @@ void shiftIndices(int64_t* d, size_t n, int64_t add) {
 }
 
 constexpr size_t kTaskBytes = size_t(4) << 20;  // decoded bytes per task: enough to amortize, small enough to balance
+// A selected block bigger than this is inflated as a stream, kChunk bytes at
+// a time (a writer's one block per array would otherwise be held whole).
+constexpr size_t kStreamBytes = size_t(16) << 20;
+constexpr size_t kChunk = size_t(1) << 20;  // a multiple of every value size
+
+// The values of an array a sink selects: [lo, hi).
+struct Window {
+  size_t lo = 0, hi = 0;
+};
+Window windowOf(const ArrayJob& job) {
+  const ValueSink& s = job.sink;
+  const size_t n = job.source.values;
+  if (s.pick) {
+    if (s.pick->empty()) return {};
+    const size_t k = size_t(s.components);
+    return {std::min(n, size_t(s.pick->front()) * k), std::min(n, size_t(s.pick->back()) * k + k)};
+  }
+  const size_t lo = std::min(n, s.first);
+  return {lo, lo + std::min(s.count, n - lo)};
+}
+// Whether the sink wants any of values [v0, v1).
+bool selects(const ArrayJob& job, const Window& w, size_t v0, size_t v1) {
+  if (v1 <= w.lo || v0 >= w.hi) return false;
+  if (!job.sink.pick) return true;
+  const size_t k = size_t(job.sink.components);
+  const auto& pick = *job.sink.pick;
+  auto it = std::lower_bound(pick.begin(), pick.end(), uint64_t(v0 / k));
+  return it != pick.end() && size_t(*it) * k < v1;
+}
+// The values block b holds whole: [out / ts, (out + outSize) / ts).
+std::pair<size_t, size_t> blockValues(const EncodedArray& a, size_t b) {
+  const size_t ts = scalarBytes(a.type);
+  return {a.blocks[b].out / ts, (a.blocks[b].out + a.blocks[b].outSize) / ts};
+}
 
 // A share of one job: blocks [first, last) of a compressed array, or values
 // [first, last) of a raw one.
@@ -219,21 +255,34 @@ class Decoder {
   void plan() {
     m_perJob.assign(m_jobs.size(), 0);
     for (size_t j = 0; j < m_jobs.size(); ++j) {
-      const EncodedArray& a = m_jobs[j].source;
-      const size_t ts = scalarBytes(a.type), want = std::min(a.values, m_jobs[j].sink.count);
-      if (!want) continue;
+      const ArrayJob& job = m_jobs[j];
+      const EncodedArray& a = job.source;
+      const size_t ts = scalarBytes(a.type);
+      const Window w = windowOf(job);
+      if (w.lo >= w.hi) continue;
       const size_t before = m_tasks.size();
       if (a.blocks.empty()) {
         const size_t step = std::max<size_t>(1, kTaskBytes / ts);
-        for (size_t v = 0; v < want; v += step) m_tasks.push_back({j, v, std::min(want, v + step), std::min(want - v, step) * ts});
+        for (size_t v = w.lo; v < w.hi; v += step) {
+          const size_t e = std::min(w.hi, v + step);
+          if (selects(job, w, v, e)) m_tasks.push_back({j, v, e, (e - v) * ts});
+        }
       } else if (!aligned(a)) {
         m_tasks.push_back({j, 0, a.blocks.size(), a.values * ts});  // values across blocks: one piece
       } else {
         for (size_t b = 0; b < a.blocks.size();) {
-          if (a.blocks[b].out / ts >= want) break;
+          const auto [v0, v1] = blockValues(a, b);
+          if (v0 >= w.hi) break;
+          if (!selects(job, w, v0, v1)) {
+            ++b;
+            continue;
+          }
           size_t e = b, bytes = 0;
-          while (e < a.blocks.size() && (e == b || bytes + a.blocks[e].outSize <= kTaskBytes) && a.blocks[e].out / ts < want)
+          while (e < a.blocks.size() && (e == b || bytes + a.blocks[e].outSize <= kTaskBytes)) {
+            const auto [u0, u1] = blockValues(a, e);
+            if (e > b && !selects(job, w, u0, u1)) break;
             bytes += a.blocks[e++].outSize;
+          }
           m_tasks.push_back({j, b, e, bytes});
           b = e;
         }
@@ -254,13 +303,33 @@ class Decoder {
     throw InputError(m_file + ": " + a.what + ": " + what + ", " + a.where);
   }
 
-  void put(const ArrayJob& job, const uint8_t* src, size_t n, size_t at) const {
+  // n values at src into the sink from its value `at` on; `entry`: the
+  // array's index of the first (for messages).
+  void put(const ArrayJob& job, const uint8_t* src, size_t n, size_t at, size_t entry) const {
     double bad = 0;
     const size_t i = convert(job.source.type, src, n, job.source.swap, job.sink, at, bad);
     if (i != SIZE_MAX) {
       char buf[32];
       std::snprintf(buf, sizeof buf, "%.17g", bad);
-      fail(job.source, "value " + std::string(buf) + " (entry " + std::to_string(at + i) + ") out of range [0, 255]");
+      fail(job.source, "value " + std::string(buf) + " (entry " + std::to_string(entry + i) + ") out of range [0, 255]");
+    }
+  }
+
+  // The selected ones of values [v0, v1) of the array, held at src.
+  void emit(const ArrayJob& job, const uint8_t* src, size_t v0, size_t v1) const {
+    const ValueSink& s = job.sink;
+    const size_t ts = scalarBytes(job.source.type);
+    if (!s.pick) {
+      const Window w = windowOf(job);
+      const size_t lo = std::max(v0, w.lo), hi = std::min(v1, w.hi);
+      if (lo < hi) put(job, src + (lo - v0) * ts, hi - lo, lo - s.first, lo);
+      return;
+    }
+    const size_t k = size_t(s.components);
+    const auto& pick = *s.pick;
+    for (auto it = std::lower_bound(pick.begin(), pick.end(), uint64_t(v0 / k)); it != pick.end() && size_t(*it) * k < v1; ++it) {
+      const size_t t0 = size_t(*it) * k, lo = std::max(v0, t0), hi = std::min(v1, t0 + k);
+      put(job, src + (lo - v0) * ts, hi - lo, size_t(it - pick.begin()) * k + (lo - t0), lo);
     }
   }
 
@@ -273,19 +342,71 @@ class Decoder {
       fail(a, "corrupt zlib block " + std::to_string(b) + " (" + (r == LIBDEFLATE_SUCCESS ? "wrong size" : inflateError(r)) + ")");
   }
 
+  // Block b inflated kChunk bytes at a time up to its last selected value,
+  // each chunk's selected values kept (zlib: libdeflate has no streaming).
+  void stream(const ArrayJob& job, size_t b, const Window& w, ThreadState& s) const {
+    const EncodedArray& a = job.source;
+    const auto& k = a.blocks[b];
+    const size_t ts = scalarBytes(a.type), v0 = k.out / ts;
+    const size_t need = std::min(k.outSize, (std::min(w.hi, v0 + k.outSize / ts) - v0) * ts);
+    auto corrupt = [&](const char* why) { fail(a, "corrupt zlib block " + std::to_string(b) + " (" + why + ")"); };
+    z_stream z{};
+    if (inflateInit(&z) != Z_OK) throw std::bad_alloc();
+    struct End {
+      z_stream& z;
+      ~End() { inflateEnd(&z); }
+    } end{z};
+    const uint8_t* in = a.bytes + k.in;
+    size_t inLeft = k.inSize;
+    uint8_t* chunk = s.buffer(kChunk);
+    bool ended = false;
+    for (size_t done = 0; done < need;) {
+      const size_t want = std::min(kChunk, k.outSize - done);
+      z.next_out = chunk;
+      z.avail_out = uInt(want);
+      while (z.avail_out && !ended) {
+        if (!z.avail_in && inLeft) {
+          const size_t n = std::min<size_t>(inLeft, size_t(1) << 30);
+          z.next_in = const_cast<Bytef*>(in);
+          z.avail_in = uInt(n);
+          in += n, inLeft -= n;
+        }
+        const int r = ::inflate(&z, Z_NO_FLUSH);
+        if (r == Z_STREAM_END) ended = true;
+        else if (r == Z_BUF_ERROR && !z.avail_in && !inLeft) corrupt("fewer bytes than its header says");
+        else if (r != Z_OK) corrupt("invalid data");
+      }
+      if (z.avail_out) corrupt("fewer bytes than its header says");
+      emit(job, chunk, v0 + done / ts, v0 + (done + want) / ts);
+      done += want;
+      if (done == k.outSize && !ended) {  // all of it: nothing may follow
+        uint8_t extra;
+        z.next_out = &extra;
+        z.avail_out = 1;
+        if (!z.avail_in && inLeft) z.next_in = const_cast<Bytef*>(in), z.avail_in = uInt(std::min<size_t>(inLeft, 1u << 30));
+        const int r = ::inflate(&z, Z_NO_FLUSH);
+        if (r != Z_STREAM_END || z.avail_out == 0) corrupt("more bytes than its header says");
+      }
+    }
+  }
+
   void runTask(const Task& t, ThreadState& s) const {
     const ArrayJob& job = m_jobs[t.job];
     const EncodedArray& a = job.source;
-    const size_t ts = scalarBytes(a.type), want = std::min(a.values, job.sink.count);
+    const size_t ts = scalarBytes(a.type);
+    const Window w = windowOf(job);
     uint8_t* const sinkBytes = static_cast<uint8_t*>(job.sink.data);
-    const bool same = direct(a, job.sink);
+    const bool same = direct(a, job.sink) && !job.sink.pick;
+    auto shift = [&](size_t at, size_t n) {
+      if (job.sink.kind == ValueSink::Kind::Int64) shiftIndices(static_cast<int64_t*>(job.sink.data) + at, n, job.sink.add);
+    };
     if (a.blocks.empty()) {
       const size_t n = t.last - t.first;
       if (same) {
-        std::memcpy(sinkBytes + t.first * ts, a.bytes + t.first * ts, n * ts);
-        if (job.sink.kind == ValueSink::Kind::Int64) shiftIndices(static_cast<int64_t*>(job.sink.data) + t.first, n, job.sink.add);
+        std::memcpy(sinkBytes + (t.first - w.lo) * ts, a.bytes + t.first * ts, n * ts);
+        shift(t.first - w.lo, n);
       } else {
-        put(job, a.bytes + t.first * ts, n, t.first);
+        emit(job, a.bytes + t.first * ts, t.first, t.last);
       }
       return;
     }
@@ -294,20 +415,22 @@ class Decoder {
       for (auto& k : a.blocks) total += k.outSize;
       uint8_t* buf = s.buffer(total);
       for (size_t b = 0; b < a.blocks.size(); ++b) inflate(a, b, buf + a.blocks[b].out, s);
-      put(job, buf, want, 0);
+      emit(job, buf, 0, total / ts);
       return;
     }
     for (size_t b = t.first; b < t.last; ++b) {
       const auto& k = a.blocks[b];
-      const size_t first = k.out / ts, n = std::min(k.outSize / ts, want - std::min(want, first));
-      if (!n) continue;
-      if (same && k.outSize % ts == 0 && first + n == first + k.outSize / ts) {
-        inflate(a, b, sinkBytes + k.out, s);
-        if (job.sink.kind == ValueSink::Kind::Int64) shiftIndices(static_cast<int64_t*>(job.sink.data) + first, n, job.sink.add);
+      const auto [v0, v1] = blockValues(a, b);
+      if (!selects(job, w, v0, v1)) continue;
+      if (same && k.outSize % ts == 0 && v0 >= w.lo && v1 <= w.hi) {
+        inflate(a, b, sinkBytes + (v0 - w.lo) * ts, s);
+        shift(v0 - w.lo, v1 - v0);
+      } else if (k.outSize > kStreamBytes && (job.sink.pick || v0 < w.lo || v1 > w.hi)) {
+        stream(job, b, w, s);
       } else {
         uint8_t* buf = s.buffer(k.outSize);
         inflate(a, b, buf, s);
-        put(job, buf, n, first);
+        emit(job, buf, v0, v1);
       }
     }
   }

@@ -2,6 +2,11 @@
 // after base64 decoding if any) and where their values go in the grid.
 // decodeArrays() decodes every block and converts every value on all
 // threads, straight into the grid's arrays: no copy of a whole array.
+// A sink may select part of an array (a window of values, or some tuples):
+// then only the blocks holding selected values are decoded, and a block too
+// big to hold (a writer's one block per array) is inflated as a stream and
+// kept only where selected, so a rank reading its share of a file holds its
+// share only (cooperative reading, docs/parallel.md).
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -22,6 +27,12 @@ struct ValueSink {
   void* data = nullptr;  // the first value's place
   size_t count = 0;      // values wanted (the source may hold more)
   int64_t add = 0;       // added to each non-negative Int64 value (a piece's first point)
+  // The selection: values [first, first + count) of the array; or, with
+  // `pick`, the tuples it lists (sorted, unique; `components` values each)
+  // packed one after another (count = pick->size() * components).
+  size_t first = 0;
+  const std::vector<uint64_t>* pick = nullptr;
+  int components = 1;
 };
 
 struct EncodedArray {

@@ -13,6 +13,8 @@
 #include <atomic>
 #include <bit>
 #include <charconv>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <memory>
 
@@ -20,6 +22,7 @@
 #include "io/input_file.hpp"
 #include "mesh/byte_reader.hpp"
 #include "mesh/vtu_arrays.hpp"
+#include "mesh/vtu_share.hpp"
 #include "render/worker_pool.hpp"
 #include "tetvr/mesh.hpp"
 #include "tetvr/renderer.hpp"
@@ -65,27 +68,10 @@ class VtuParser {
 
   // Pieces [first, first + count) only (count < 0: all); `pieces` gets how many the file has.
   UnstructuredGrid parse(int first = 0, int count = -1, int* pieces = nullptr) {
-    m_file = mesh::MappedFile(m_path);
-    m_text = m_file.view();
     pugi::xml_document doc;
-    parseHeader(doc);
-    auto root = doc.child("VTKFile");
-    if (!root) m_fail("no <VTKFile> element");
-    if (std::string(root.attribute("type").value()) != "UnstructuredGrid")
-      m_fail("VTKFile type '" + std::string(root.attribute("type").value()) + "' is not UnstructuredGrid");
-    m_bigEndian = std::string(root.attribute("byte_order").value()) == "BigEndian";
-    std::string ht = root.attribute("header_type").value();
-    m_header64 = ht == "UInt64";
-    if (!ht.empty() && ht != "UInt32" && ht != "UInt64") m_fail("unknown header_type '" + ht + "'");
-    std::string comp = root.attribute("compressor").value();
-    m_compressed = !comp.empty();
-    if (m_compressed && comp != "vtkZLibDataCompressor")
-      m_fail("compressor '" + comp + "' is not supported (only vtkZLibDataCompressor)");
-
+    auto grid = open(doc);
     UnstructuredGrid g;
     g.source = m_path;
-    auto grid = root.child("UnstructuredGrid");
-    if (!grid) m_fail("no <UnstructuredGrid> element");
     int n = 0;
     std::vector<PieceEntries> chosen;
     for (auto piece : grid.children("Piece")) {
@@ -99,7 +85,55 @@ class VtuParser {
     return g;
   }
 
+  // The header alone: how many pieces, and whether a one-piece file can be
+  // read in shares (every array appended raw: its blocks can be found
+  // without decoding the rest).
+  mesh::VtuLayout probe() {
+    pugi::xml_document doc;
+    auto grid = open(doc);
+    mesh::VtuLayout out;
+    for (auto piece : grid.children("Piece")) {
+      (void)piece;
+      ++out.pieces;
+    }
+    if (!out.pieces) m_fail("no <Piece> element");
+    out.shareable = m_appendedRaw;
+    if (!m_appendedRaw) out.why = "its arrays are not appended raw (inline, base64 or ascii data)";
+    for (auto piece : grid.children("Piece"))
+      for (const char* section : {"Points", "Cells", "PointData", "CellData"})
+        for (auto a : piece.child(section).children("DataArray"))
+          if (std::string(a.attribute("format").value()) != "appended" && out.shareable)
+            out.shareable = false, out.why = "its array '" + std::string(a.attribute("Name").value()) + "' is not appended data";
+    return out;
+  }
+
+  // Cells [N part / parts, N (part + 1) / parts) of a one-piece file and
+  // the points they use: only the blocks that hold them are decoded.
+  mesh::VtuShare parseShare(int part, int parts);
+
  private:
+  // Maps the file, parses its header and checks the root: the <UnstructuredGrid>.
+  pugi::xml_node open(pugi::xml_document& doc) {
+    m_file = mesh::MappedFile(m_path);
+    m_text = m_file.view();
+    parseHeader(doc);
+    auto root = doc.child("VTKFile");
+    if (!root) m_fail("no <VTKFile> element");
+    if (std::string(root.attribute("type").value()) != "UnstructuredGrid")
+      m_fail("VTKFile type '" + std::string(root.attribute("type").value()) + "' is not UnstructuredGrid");
+    m_bigEndian = std::string(root.attribute("byte_order").value()) == "BigEndian";
+    std::string ht = root.attribute("header_type").value();
+    m_header64 = ht == "UInt64";
+    if (!ht.empty() && ht != "UInt32" && ht != "UInt64") m_fail("unknown header_type '" + ht + "'");
+    std::string comp = root.attribute("compressor").value();
+    m_compressed = !comp.empty();
+    if (m_compressed && comp != "vtkZLibDataCompressor")
+      m_fail("compressor '" + comp + "' is not supported (only vtkZLibDataCompressor)");
+    auto grid = root.child("UnstructuredGrid");
+    if (!grid) m_fail("no <UnstructuredGrid> element");
+    return grid;
+  }
+
   // Raw appended data is not XML: the header before it is parsed alone.
   void parseHeader(pugi::xml_document& doc) {
     const size_t app = m_text.find("<AppendedData");
@@ -541,7 +575,145 @@ class VtuParser {
   bool m_appendedRaw = false, m_bigEndian = false, m_header64 = false, m_compressed = false;
 };
 
+mesh::VtuShare VtuParser::parseShare(int part, int parts) {
+  pugi::xml_document doc;
+  auto grid = open(doc);
+  mesh::VtuShare out;
+  UnstructuredGrid& g = out.grid;
+  g.source = m_path;
+  auto piece = grid.child("Piece");
+  if (!piece) m_fail("no <Piece> element");
+  if (piece.next_sibling("Piece")) m_fail("a file of several pieces is read piece by piece, not in shares");
+  PieceEntries p = collect(piece, g);
+  locate();
+  // Base64 arrays were decoded whole (locate): their bytes must outlive the
+  // rounds below, which would free them after the first.
+  std::vector<std::vector<uint8_t>> decoded;
+  for (ArrayJob& j : m_jobs) decoded.push_back(std::move(j.owned));
+  const size_t np = size_t(p.np), nc = size_t(p.nc);
+  out.points = np, out.cells = nc;
+  auto round = [&] {  // decodes what the sinks select, then clears them
+    mesh::decodeArrays(m_jobs, threads(), m_path);
+    for (ArrayJob& j : m_jobs) j.sink = ValueSink{};
+  };
+  auto select = [&](int e, void* data, size_t first, size_t count, const std::vector<uint64_t>* pick = nullptr,
+                    int components = 1) {
+    ValueSink& s = m_jobs[size_t(e)].sink;
+    s = {m_entries[size_t(e)].kind, data, count, 0};
+    s.first = first, s.pick = pick, s.components = components;
+  };
+  // The checks of a whole read (assemble, fixOffsets), from the headers.
+  if (p.points >= 0) need(m_jobs[size_t(p.points)], 3 * np);
+  size_t skip = 0;
+  if (nc > 0) {
+    need(m_jobs[size_t(p.types)], nc);
+    const size_t no = m_jobs[size_t(p.offsets)].source.values;
+    if (no == nc + 1) {
+      int64_t o0 = -1;
+      select(p.offsets, &o0, 0, 1);
+      round();
+      if (o0 == 0) skip = 1;
+    }
+    if (no - skip != nc) m_fail("offsets has " + std::to_string(no - skip) + " entries, expected " + std::to_string(nc));
+  }
+  for (auto [e, i] : p.pointData) need(m_jobs[size_t(e)], np * size_t(g.pointData[i].components));
+  for (auto [e, i] : p.cellData) need(m_jobs[size_t(e)], nc * size_t(g.cellData[i].components));
+
+  // The share's cells: their end offsets (and the end of the cell before),
+  // types and cell data.
+  const size_t c0 = nc * size_t(part) / size_t(parts), c1 = nc * size_t(part + 1) / size_t(parts), m = c1 - c0;
+  out.firstCell = c0;
+  std::vector<int64_t> ends(m + 1, 0);
+  g.types.resize(m);
+  for (auto [e, i] : p.cellData) g.cellData[i].values.resize(m * size_t(g.cellData[i].components));
+  if (m) {
+    const size_t before = c0 ? 1 : 0;
+    select(p.offsets, ends.data() + 1 - before, skip + c0 - before, m + before);
+    select(p.types, g.types.data(), c0, m);
+    for (auto [e, i] : p.cellData) {
+      const size_t k = size_t(g.cellData[i].components);
+      select(e, g.cellData[i].values.data(), c0 * k, m * k);
+    }
+    round();
+  }
+  for (size_t c = 0; c < m; ++c)
+    if (ends[c] < 0 || ends[c + 1] < ends[c])
+      m_fail("cell " + std::to_string(c0 + c) + " has bad connectivity offsets");
+  const int64_t lo = ends[0], hi = ends[m];
+  if (m) {
+    const size_t k = m_jobs[size_t(p.connectivity)].source.values;
+    if (k < size_t(hi))
+      m_fail("connectivity: has " + std::to_string(k) + " values, expected " + std::to_string(hi) + " (truncated?)");
+  }
+  g.offsets.resize(m + 1);
+  for (size_t c = 0; c <= m; ++c) g.offsets[c] = ends[c] - lo;
+  ends = {};
+  g.connectivity.resize(size_t(hi - lo));
+  if (hi > lo) {
+    select(p.connectivity, g.connectivity.data(), size_t(lo), size_t(hi - lo));
+    round();
+  }
+  for (size_t c = 0; c < m; ++c) {
+    if (!cellTypeName(g.types[c]))
+      m_fail("cell " + std::to_string(c0 + c) + " has unknown cell type " + std::to_string(int(g.types[c])));
+    for (int64_t k = g.offsets[c]; k < g.offsets[c + 1]; ++k)
+      if (g.connectivity[size_t(k)] < 0 || size_t(g.connectivity[size_t(k)]) >= np)
+        m_fail("cell " + std::to_string(c0 + c) + " uses point index " + std::to_string(g.connectivity[size_t(k)]) +
+               ", out of range [0, " + std::to_string(np) + ")");
+  }
+
+  // The points the share uses, in file order: a bitmap of the file's points
+  // (one bit each, and a count per 64) instead of a sort, then each
+  // connectivity entry renumbered by the points marked before it.
+  {
+    std::vector<uint64_t> used((np + 63) / 64, 0);
+    for (int64_t v : g.connectivity) used[size_t(v) >> 6] |= uint64_t(1) << (v & 63);
+    std::vector<uint32_t> before(used.size());
+    size_t n = 0;
+    for (size_t w = 0; w < used.size(); ++w) before[w] = uint32_t(n), n += size_t(std::popcount(used[w]));
+    if (n > 0xfffffff0u) m_fail("more than 2^32 points in one rank's share are not supported");
+    out.ids.reserve(n);
+    for (size_t w = 0; w < used.size(); ++w)
+      for (uint64_t bits = used[w]; bits; bits &= bits - 1) out.ids.push_back(w * 64 + uint64_t(std::countr_zero(bits)));
+    for (int64_t& v : g.connectivity) {
+      const size_t w = size_t(v) >> 6;
+      v = int64_t(before[w]) + std::popcount(used[w] & ((uint64_t(1) << (v & 63)) - 1));
+    }
+  }
+  const size_t nl = out.ids.size();
+  g.points.resize(3 * nl);
+  for (auto [e, i] : p.pointData) g.pointData[i].values.resize(nl * size_t(g.pointData[i].components));
+  if (nl) {
+    if (p.points >= 0) select(p.points, g.points.data(), 0, 3 * nl, &out.ids, 3);
+    for (auto [e, i] : p.pointData) {
+      const int k = g.pointData[i].components;
+      select(e, g.pointData[i].values.data(), 0, nl * size_t(k), &out.ids, k);
+    }
+    round();
+  }
+  m_jobs.clear();
+  decoded.clear();
+  m_file.release();
+  m_header = std::string();
+  for (size_t i = 0; i < g.points.size(); ++i) {
+    const double x = g.points[i];
+    if (!std::isfinite(x) || std::fabs(x) > 3.4028234663852886e38) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%g", x);
+      m_fail("point " + std::to_string(out.ids[i / 3]) + " has " +
+             (std::isfinite(x) ? "a coordinate beyond float range (" : "a non-finite coordinate (") + buf + ")");
+    }
+  }
+  g.validate();  // (the rest: counts of the arrays)
+  return out;
+}
+
 }  // namespace
+
+namespace mesh {
+VtuLayout probeVtu(const std::string& path) { return VtuParser(path).probe(); }
+VtuShare readVtuShare(const std::string& path, int part, int parts) { return VtuParser(path).parseShare(part, parts); }
+}  // namespace mesh
 
 UnstructuredGrid readVtu(const std::string& path) {
   UnstructuredGrid g = VtuParser(path).parse();

@@ -8,12 +8,14 @@
 #include <openssl/evp.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <random>
 
 #include "mesh/base64.hpp"
+#include "mesh/vtu_share.hpp"
 #include "tetvr/mesh.hpp"
 #include "test_util.hpp"
 
@@ -352,5 +354,84 @@ TEST(LegacyDecoding, BinaryArraysOfEveryLayout) {
     for (size_t c = 0; c < 20; ++c) EXPECT_EQ(g.cellData[0].values[c], double(int(c) - 10));
     EXPECT_EQ(g.cellData[1].components, 2);
     for (size_t c = 0; c < 40; ++c) EXPECT_EQ(g.cellData[1].values[c], double(200 + c));
+  }
+}
+
+// Cooperative reading (mesh/vtu_share.hpp): every share of every layout
+// holds exactly its cells of the written mesh and the points they use, in
+// file order, with their values; one zlib block bigger than the streaming
+// threshold (16 MiB, a writer's one block per array) is read in shares too.
+namespace {
+void expectShares(const std::string& path, const Mesh& m, int parts) {
+  const size_t nc = m.types.size();
+  for (int r = 0; r < parts; ++r) {
+    SCOPED_TRACE("share " + std::to_string(r) + " of " + std::to_string(parts));
+    const mesh::VtuShare s = mesh::readVtuShare(path, r, parts);
+    const size_t c0 = nc * size_t(r) / size_t(parts), c1 = nc * size_t(r + 1) / size_t(parts);
+    ASSERT_EQ(s.firstCell, c0);
+    ASSERT_EQ(s.cells, nc);
+    ASSERT_EQ(s.points, m.points.size() / 3);
+    const UnstructuredGrid& g = s.grid;
+    ASSERT_EQ(g.cellCount(), c1 - c0);
+    ASSERT_TRUE(std::is_sorted(s.ids.begin(), s.ids.end()));
+    ASSERT_EQ(g.pointCount(), s.ids.size());
+    std::vector<bool> used(m.points.size() / 3, false);
+    for (size_t c = c0; c < c1; ++c) {
+      ASSERT_EQ(g.types[c - c0], m.types[c]);
+      ASSERT_EQ(g.offsets[c - c0 + 1] - g.offsets[c - c0], 4);
+      for (int k = 0; k < 4; ++k) {
+        const int64_t local = g.connectivity[size_t(g.offsets[c - c0]) + size_t(k)];
+        ASSERT_EQ(int64_t(s.ids[size_t(local)]), m.connectivity[4 * c + size_t(k)]) << "cell " << c;
+        used[size_t(m.connectivity[4 * c + size_t(k)])] = true;
+      }
+      for (int k = 0; k < 2; ++k) ASSERT_EQ(g.cellData[0].values[2 * (c - c0) + size_t(k)], double(m.cellPair[2 * c + size_t(k)]));
+    }
+    ASSERT_EQ(size_t(std::count(used.begin(), used.end(), true)), s.ids.size());  // those points, no more
+    for (size_t i = 0; i < s.ids.size(); ++i) {
+      for (int k = 0; k < 3; ++k) ASSERT_EQ(g.points[3 * i + size_t(k)], double(m.points[3 * s.ids[i] + size_t(k)]));
+      ASSERT_EQ(g.pointData[0].values[i], m.pointScalar[s.ids[i]]);
+    }
+  }
+}
+}  // namespace
+
+TEST(VtuShares, EveryShareOfEveryLayout) {
+  const Mesh m = randomMesh(300, 500, 5);
+  for (Layout layout : {Layout::AppendedRaw, Layout::AppendedBase64, Layout::Inline})
+    for (size_t blockSize : {size_t(0), size_t(64), size_t(30), size_t(1) << 20})
+      for (bool big : {false, true}) {
+        VtuSpec spec{layout, blockSize, big, blockSize != 30};
+        const std::string name = "share_" + std::to_string(int(layout)) + "_" + std::to_string(blockSize) + (big ? "be" : "le") + ".vtu";
+        SCOPED_TRACE(name);
+        const std::string path = writeVtuFile(name, {arraysOf(m, big)}, {{300, 500}}, spec);
+        const mesh::VtuLayout l = mesh::probeVtu(path);
+        EXPECT_EQ(l.pieces, 1);
+        EXPECT_EQ(l.shareable, layout == Layout::AppendedRaw);
+        // (More shares than cells: some are empty.)
+        for (int parts : {1, 2, 3, 7, layout == Layout::AppendedRaw && blockSize == 64 ? 600 : 4}) {
+          ThreadsEnv env(parts % 2 + 1);
+          expectShares(path, m, parts);
+        }
+      }
+}
+
+TEST(VtuShares, OneBigBlockIsStreamed) {
+  // 1.6M points: 19 MB of Float32 coordinates in one zlib block.
+  const Mesh m = randomMesh(1600000, 2000, 6);
+  VtuSpec spec{Layout::AppendedRaw, size_t(1) << 26, false, true};
+  const std::string path = writeVtuFile("share_big_block.vtu", {arraysOf(m, false)}, {{1600000, 2000}}, spec);
+  expectShares(path, m, 3);
+}
+
+TEST(VtuShares, ErrorsNameTheFileAndTheFilesCell) {
+  Mesh m = randomMesh(50, 40, 7);
+  m.connectivity[4 * 33 + 2] = 50;  // out of range, in cell 33
+  const std::string path = writeVtuFile("share_bad_index.vtu", {arraysOf(m, false)}, {{50, 40}}, {Layout::AppendedRaw, 64});
+  EXPECT_NO_THROW(mesh::readVtuShare(path, 0, 2));  // cells 0-19
+  try {
+    mesh::readVtuShare(path, 1, 2);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": cell 33 uses point index 50, out of range [0, 50)"), std::string::npos) << e.what();
   }
 }
