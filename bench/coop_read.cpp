@@ -3,10 +3,10 @@
 // one-piece .vtu with appended data is read in shares by every rank
 // (docs/parallel.md), any other file by rank 0. bench/coop_read.sh runs it
 // at P = 1 and P = 4. Rank 0 prints, once every rank has read:
-//   ranks=<P> read_s=<wall seconds, slowest rank> cells=<tetrahedra and native cells, all ranks>
-//   rank=<r> read_s=<s> cells=<n> points=<n> peak_bytes=<VmHWM> before_bytes=<VmRSS before reading>   (one line per rank)
-// `--keep` keeps the share until after the report (no effect on the peak).
+//   ranks=<P> read_s=<wall seconds, slowest rank> cpu_s=<CPU seconds, all ranks> cells=<tetrahedra and native cells, all ranks>
+//   rank=<r> read_s=<s> cpu_s=<s> cells=<n> points=<n> peak_bytes=<VmHWM> before_bytes=<VmRSS before reading>   (one line per rank)
 #include <mpi.h>
+#include <sys/resource.h>
 
 #include <cstdio>
 #include <fstream>
@@ -24,6 +24,11 @@ double statusBytes(const char* key) {
     if (line.rfind(key, 0) == 0) return double(std::stoull(line.substr(line.find(':') + 1))) * 1024;
   return 0;
 }
+double cpuSeconds() {
+  rusage u {};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -39,20 +44,22 @@ int main(int argc, char** argv) {
       try {
         const double before = statusBytes("VmRSS:");
         t->barrier();
-        const double t0 = t->wtime();
+        const double t0 = t->wtime(), c0 = cpuSeconds();
         tetvr::MeshShare share = tetvr::readMeshShare(argv[1], tetvr::ReadOptions{}, *t);
         const double mine = t->wtime() - t0;
-        double row[5] = {mine, double(share.mesh.cells.size()), double(share.mesh.nodes.size()), statusBytes("VmHWM:"), before};
+        double row[6] = {mine, double(share.mesh.cells.size()), double(share.mesh.nodes.size()), statusBytes("VmHWM:"), before,
+                         cpuSeconds() - c0};
         std::vector<double> all = t->gather(row, 0);
-        double slowest = mine, cells = row[1];
+        double slowest = mine, sums[2] = {row[1], row[5]};
         t->allreduceMax(std::span<double>(&slowest, 1));
-        t->allreduceSum(std::span<double>(&cells, 1));
+        t->allreduceSum(sums);
         if (t->rank() == 0) {
-          std::printf("ranks=%d read_s=%.3f cells=%.0f\n", t->size(), slowest, cells);
+          std::printf("ranks=%d read_s=%.3f cpu_s=%.3f cells=%.0f\n", t->size(), slowest, sums[1], sums[0]);
           if (!share.note.empty()) std::printf("note: %s\n", share.note.c_str());
           for (int r = 0; r < t->size(); ++r) {
-            const double* x = all.data() + 5 * r;
-            std::printf("rank=%d read_s=%.3f cells=%.0f points=%.0f peak_bytes=%.0f before_bytes=%.0f\n", r, x[0], x[1], x[2], x[3], x[4]);
+            const double* x = all.data() + 6 * r;
+            std::printf("rank=%d read_s=%.3f cpu_s=%.3f cells=%.0f points=%.0f peak_bytes=%.0f before_bytes=%.0f\n", r, x[0],
+                        x[5], x[1], x[2], x[3], x[4]);
           }
         }
       } catch (const std::exception& e) {

@@ -4,7 +4,7 @@
 # blocks as VTK writes; tetvr's own one block per array), rendered at 2, 3
 # and 4 ranks from shares equals the one-process render (whose reader reads
 # the whole file); with point data, cell data (per cell, and averaged onto
-# the points), several fields, hexahedra native and split. A truncated file
+# the points), several fields, hexahedra native and split, a .pvd series. A truncated file
 # and a corrupt block in one rank's share end every rank with one message
 # naming the file. A legacy .vtk under mpiexec is read by rank 0 with a
 # warning that points to `tetvr split`.
@@ -44,6 +44,21 @@ same fin_hexahedra "$out/fin_raw.vtu" "2 3 4" --field Density
 same fin_split "$out/fin_raw.vtu" "3" --field Density --split-cells
 same fin_fields "$out/fin_raw.vtu" "2" --field Density,Pressure
 same wing "$out/wing.vtu" "4"
+# A series of two steps, the same mesh in two layouts: each step read in shares.
+cat >"$out/series.pvd" <<PVD
+<?xml version="1.0"?>
+<VTKFile type="Collection" version="0.1"><Collection>
+<DataSet timestep="0" part="0" file="post_raw.vtu"/>
+<DataSet timestep="1" part="0" file="post_zlib.vtu"/>
+</Collection></VTKFile>
+PVD
+"$mpiexec" -n 3 "$tetvr" render "$out/series.pvd" --size 64x56 --view +x --early-termination 1 --no-table --out "" \
+  --raw "$out/series.npy"
+for f in 000 001; do
+  "$tetvr" diff "$out/series_$f.npy" "$out/post_raw_1_000.npy" --max-error 1e-6 >/dev/null ||
+    { echo "FAIL: step $f of the series at 3 ranks differs from one process"; exit 1; }
+done
+echo "coop_read_check: a series of two .vtu at 3 ranks equals one process"
 if "$tetvr" diff "$out/fin_fields_1_000.npy" "$out/fin_fields_1_001.npy" --max-error 1e-3 >/dev/null 2>&1; then
   echo "FAIL: the two fields rendered the same image"; exit 1
 fi
