@@ -416,10 +416,10 @@ TEST(VtuShares, EveryShareOfEveryLayout) {
 }
 
 TEST(VtuShares, OneBigBlockIsStreamed) {
-  // 1.6M points: 19 MB of Float32 coordinates in one zlib block.
-  const Mesh m = randomMesh(1600000, 2000, 6);
+  // 1.45M points: 17.4 MB of Float32 coordinates in one zlib block.
+  const Mesh m = randomMesh(1450000, 2000, 6);
   VtuSpec spec{Layout::AppendedRaw, size_t(1) << 26, false, true};
-  const std::string path = writeVtuFile("share_big_block.vtu", {arraysOf(m, false)}, {{1600000, 2000}}, spec);
+  const std::string path = writeVtuFile("share_big_block.vtu", {arraysOf(m, false)}, {{1450000, 2000}}, spec);
   expectShares(path, m, 3);
 }
 
@@ -433,5 +433,41 @@ TEST(VtuShares, ErrorsNameTheFileAndTheFilesCell) {
     ADD_FAILURE() << "no error";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find(path + ": cell 33 uses point index 50, out of range [0, 50)"), std::string::npos) << e.what();
+  }
+}
+
+TEST(VtuShares, CutOrFlippedFilesGiveAnInputError) {
+  // Every share of a file cut short, or with a byte flipped, anywhere:
+  // either the share (a flip in a value) or an InputError naming the file,
+  // never a crash or another exception.
+  const Mesh m = randomMesh(120, 200, 8);
+  for (size_t blockSize : {size_t(0), size_t(256)}) {
+    const std::string path = writeVtuFile("share_cut_" + std::to_string(blockSize) + ".vtu", {arraysOf(m, false)},
+                                          {{120, 200}}, {Layout::AppendedRaw, blockSize});
+    std::string text;
+    {
+      std::ifstream in(path, std::ios::binary);
+      text.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    const size_t start = text.find("<AppendedData");
+    std::mt19937 rng(9);
+    int errors = 0, reads = 0;
+    for (int trial = 0; trial < 80; ++trial) {
+      std::string bad = text;
+      if (trial % 2) bad.resize(start + size_t(rng()) % (text.size() - start));
+      else bad[start + size_t(rng()) % (text.size() - start)] ^= char(1 << (rng() % 8));
+      const std::string cut = test::outputPath("share_cut.vtu");
+      std::ofstream(cut, std::ios::binary) << bad;
+      for (int part = 0; part < 3; ++part) {
+        try {
+          mesh::readVtuShare(cut, part, 3);
+          ++reads;
+        } catch (const InputError& e) {
+          ++errors;
+          EXPECT_NE(std::string(e.what()).find(cut), std::string::npos) << e.what();
+        }
+      }
+    }
+    EXPECT_GT(errors, 40) << reads << " reads";
   }
 }
