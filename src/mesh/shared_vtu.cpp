@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <exception>
+#include <functional>
 #include <limits>
 
 #include "mesh/vtu_share.hpp"
@@ -184,12 +186,39 @@ std::vector<Averaged> averageOntoPoints(VtuShare& s, Transport& t) {
   return out;
 }
 
+// Runs f on every rank. An input error that every rank with a share met
+// alike (the header's, a field the file lacks) is reported as one process
+// reports it; one that only some ranks met names the first of them (a
+// corrupt block in its share), as allOrFail does. Other errors: allOrFail's.
+void sharesOrFail(Transport& t, bool active, const std::function<void()>& f) {
+  const int P = t.size();
+  std::string mine;
+  std::exception_ptr other;
+  try {
+    f();
+  } catch (const InputError& e) {
+    mine = *e.what() ? e.what() : "unknown error";
+  } catch (...) {
+    other = std::current_exception();
+  }
+  if (t.any(other != nullptr)) allOrFail(t, [&] {
+      if (other) std::rethrow_exception(other);
+    });
+  double first = mine.empty() ? double(P) : double(t.rank());
+  t.allreduceMin(std::span<double>(&first, 1));
+  if (first >= P) return;
+  const int who = int(first);
+  const std::string msg = t.broadcastString(mine, who);
+  const bool alike = !t.any(active && mine != msg);
+  throw SharedInputError(alike || P == 1 ? msg : "rank " + std::to_string(who) + ": " + msg);
+}
+
 }  // namespace
 
 void readSharedVtu(MeshShare& share, const std::string& path, const ReadOptions& options, Transport& t) {
   const int P = t.size(), me = t.rank();
   VtuShare s;
-  allOrFail(t, [&] { s = readVtuShare(path, me, P); });
+  sharesOrFail(t, true, [&] { s = readVtuShare(path, me, P); });
   if (s.cells == 0) throw SharedInputError(path + ": the mesh has no cells: nothing to render");
   UnstructuredGrid& g = s.grid;
   // The first rank with cells speaks for the field (ranks may outnumber cells).
@@ -198,7 +227,7 @@ void readSharedVtu(MeshShare& share, const std::string& path, const ReadOptions&
   const int owner = int(who);
   std::vector<Averaged> averaged;
   if (options.tetrahedralize.cellToPoint) averaged = averageOntoPoints(s, t);
-  allOrFail(t, [&] {
+  sharesOrFail(t, g.cellCount() > 0, [&] {
     if (g.cellCount()) share.mesh = tetrahedralize(g, options.tetrahedralize, &share.report);
   });
   // Every rank learns the field and how it was made.

@@ -43,7 +43,8 @@ namespace mesh {
 // Collective: every rank reads its share of a one-piece .vtu (readVtuShare)
 // and tetrahedralizes it; with cellToPoint, cell arrays are averaged onto
 // the points across the ranks, each point's sum taken in file order as in
-// one process. Errors: a SharedInputError on every rank naming the file.
+// one process. Errors: a SharedInputError on every rank naming the file
+// (and the first failing rank, when only some ranks met it).
 void readSharedVtu(MeshShare& share, const std::string& path, const ReadOptions& options, Transport& transport);
 }  // namespace mesh
 }  // namespace tetvr
