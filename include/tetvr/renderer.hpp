@@ -14,6 +14,7 @@
 #pragma once
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -64,6 +65,10 @@ struct RenderOptions {
   // Split hexahedra, voxels, wedges and pyramids into tetrahedra (the
   // conforming split) instead of rendering each with its own interpolation.
   bool splitCells = false;
+  // Called on each rank's calling thread as each stage of the set-up
+  // begins ("checking and orienting the cells", "building the k-d tree",
+  // ...): a progress line for big meshes (the CLI's on a terminal). May be empty.
+  std::function<void(const char* stage)> setupProgress;
 
   // Throws InputError naming the setting (in the library's terms) if any is out of range.
   void validate() const;
@@ -146,6 +151,13 @@ struct FrameStats {
 // What building the renderer did, on this rank.
 struct SetupStats {
   double seconds = 0;           // assembly, distribution and the k-d tree
+  // Its parts (seconds): checking and orienting the cells, dealing them
+  // (round robin), the nodes' canonical order, splitting native cells,
+  // the k-d tree (with the cells' reordering), starting the threads.
+  double checkSeconds = 0, exchangeSeconds = 0, orderSeconds = 0, splitSeconds = 0, kdTreeSeconds = 0,
+         threadsSeconds = 0;
+  uint64_t peakBytes = 0;       // this process's peak resident memory during the set-up
+  bool tookMesh = false;        // the given mesh's arrays became the renderer's (no copy)
   uint64_t inputCells = 0;      // cells this rank was given
   uint64_t cells = 0;           // cells this rank draws
   uint64_t nodes = 0;           // nodes this rank holds
@@ -169,6 +181,13 @@ class Renderer {
   Renderer(const MeshPart& part, const RenderOptions& options, Transport* transport = nullptr);
   // The same from a TetMesh (its nodes ordered by index, see NodeOrder::PointIndex).
   Renderer(const TetMesh& mesh, const RenderOptions& options, Transport* transport = nullptr);
+  // The same, taking the mesh (left empty): for a tetrahedral mesh whose
+  // cells stay on this rank its arrays become the renderer's in place (no
+  // second copy of the connectivity); otherwise it is freed as soon as the
+  // renderer has read it. `part` is viewAsPart(mesh), perhaps with global
+  // node ids and an order added (MeshShare::part), or null for viewAsPart.
+  Renderer(TetMesh&& mesh, const RenderOptions& options, Transport* transport = nullptr,
+           const MeshPart* part = nullptr);
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
@@ -206,5 +225,9 @@ class Renderer {
 
 // Peak resident memory of this process in bytes (Linux VmHWM), 0 if unknown.
 size_t peakResidentBytes();
+// The peak resident memory since the last call (since the process began,
+// at the first), then starts a new stage: the peak of each stage of a run
+// (reading, set-up, frames). peakResidentBytes() stays the whole run's.
+size_t stagePeakBytes();
 
 }  // namespace tetvr

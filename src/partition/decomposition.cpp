@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <numeric>
+#include <atomic>
 
 #include "mesh/orientation.hpp"
 #include "mesh/split_cells.hpp"
@@ -64,7 +65,8 @@ std::vector<std::byte> exchange(std::vector<std::vector<std::byte>>& out, bool m
 
 }  // namespace
 
-Assembled assemble(const MeshPart& part, Distribution distribution, Transport& t) {
+Assembled assemble(const MeshPart& part, Distribution distribution, Transport& t, const SetupThreads& th,
+                   TetMesh* owner) {
   const int P = t.size(), me = t.rank();
   const std::string who = !part.source.empty() ? part.source : P > 1 ? "rank " + std::to_string(me) : "mesh";
   NodeOrder order = part.order == NodeOrder::Auto
@@ -74,14 +76,30 @@ Assembled assemble(const MeshPart& part, Distribution distribution, Transport& t
   const ArrayView& conn = mixedIn ? part.cells : part.tets;
   const size_t np = part.points.count, nc = conn.count;
   bool cellData = !part.cellScalars.empty();
+  const bool roundRobin = distribution == Distribution::RoundRobin && P > 1;
+  constexpr size_t kGrain = size_t(1) << 15;
+  constexpr uint32_t kDropped = UINT32_MAX;  // (a kept cell's indices are below 2^32 - 16)
   Assembled out;
-  std::vector<Node> nodes(np);
-  struct Slots {
-    uint32_t v[8];
-    uint8_t type;
-  };
-  std::vector<Slots> cells;
-  std::vector<uint32_t> kept;  // the part's cell index of each kept cell
+  // The owner's arrays are taken as they are: a tetrahedral mesh viewed
+  // whole (viewAsPart) whose cells stay on this rank.
+  const bool take =
+      owner && !roundRobin && !mixedIn && !owner->mixed() && nc > 0 && owner->cells.size() == nc &&
+      owner->nodes.size() == np && part.tets.data == owner->cells.data() && part.tets.type == ScalarType::UInt32 &&
+      part.tets.tupleStride() == ptrdiff_t(sizeof(Cell)) && part.points.data == &owner->nodes[0].x &&
+      part.points.type == ScalarType::Float32 && part.points.tupleStride() == ptrdiff_t(sizeof(Node)) &&
+      (cellData ? part.cellScalars.data == owner->cellScalars.data() && part.cellScalars.type == ScalarType::Float32 &&
+                      part.cellScalars.count == owner->cellScalars.size() && part.cellScalars.tupleStride() == 4
+                : part.pointScalars.empty() ||
+                      (part.pointScalars.data == &owner->nodes[0].s && part.pointScalars.type == ScalarType::Float32 &&
+                       part.pointScalars.tupleStride() == ptrdiff_t(sizeof(Node))));
+  out.report.tookOwner = take;
+  std::vector<Node> nodes;
+  std::vector<Cell> cv;          // the kept cells (a native cell's first four slots)
+  std::vector<uint8_t> types;    // mixed input: each kept cell's type
+  std::vector<CellTail> tails;   // mixed input: a native cell's last four slots (zero for a tetrahedron)
+  std::vector<float> values;     // cell data
+  std::vector<uint32_t> kept;    // the part's index of each kept cell (empty: every cell kept)
+  double clock = t.wtime();
   allOrFail(t, [&] {
     auto fail = [&](const std::string& w) { throw InputError(who + ": " + w); };
     if (np && (!part.points.data || part.points.components != 3)) fail("points need 3 components (x, y, z)");
@@ -103,55 +121,128 @@ Assembled assemble(const MeshPart& part, Distribution distribution, Transport& t
     if (order == NodeOrder::GlobalIds && (part.globalNodeIds.count != np || part.globalNodeIds.components != 1))
       fail("global node ids: " + std::to_string(part.globalNodeIds.count) + " ids for " + std::to_string(np) +
            " points");
-    for (size_t i = 0; i < np; ++i) {
-      double p[3] = {part.points.at(i, 0), part.points.at(i, 1), part.points.at(i, 2)};
-      for (double c : p)
-        if (!fitsFloat(c)) fail("point " + std::to_string(i) + " has a non-finite or out-of-range coordinate");
-      double s = !cellData && !sv.empty() ? sv.at(i) : 0.0;
-      if (!fitsFloat(s)) fail("point " + std::to_string(i) + " has a non-finite or out-of-range scalar");
-      nodes[i] = {float(p[0]), float(p[1]), float(p[2]), float(s)};
-    }
-    if (order == NodeOrder::GlobalIds)
-      for (size_t i = 0; i < np; ++i)
-        if (part.globalNodeIds.index(i) < 0) fail("point " + std::to_string(i) + " has a negative or invalid global id");
-    cells.reserve(nc);
-    kept.reserve(nc);
-    for (size_t c = 0; c < nc; ++c) {
-      Slots cell{};
-      const int64_t type = mixedIn ? part.cellTypes.index(c) : 10;
-      if (type != 10 && !isNativeType(int(type)))
-        fail("cell " + std::to_string(c) + " has type " + std::to_string(type) +
-             ": expected 10 (tetrahedron), 11 (voxel), 12 (hexahedron), 13 (wedge) or 14 (pyramid)");
-      cell.type = uint8_t(type);
-      const int k = type == 10 ? 4 : 8;
-      for (int j = 0; j < k; ++j) {
-        int64_t v = conn.index(c, j);
-        if (v < 0 || uint64_t(v) >= np)
-          fail(std::string(type == 10 ? "tetrahedron " : "cell ") + std::to_string(c) + " uses point " +
-               (v < 0 ? std::string("(invalid)") : std::to_string(v)) + ", outside [0, " + std::to_string(np) + ")");
-        cell.v[j] = uint32_t(v);
-      }
-      if (cellData && !fitsFloat(sv.at(c))) fail("cell " + std::to_string(c) + " has a non-finite or out-of-range scalar");
-      if (type == 10) {
-        Cell tet{{cell.v[0], cell.v[1], cell.v[2], cell.v[3]}};
-        switch (mesh::orient(nodes.data(), tet)) {
-          case mesh::Orientation::ZeroVolume: ++out.report.zeroVolume; continue;
-          case mesh::Orientation::Inverted: ++out.report.inverted; break;
-          default: break;
+    th.stage("checking the points");
+    const bool pointValues = !cellData && !sv.empty();
+    if (take) nodes = std::move(owner->nodes);
+    else nodes.resize(np);
+    {
+      FirstFailure ff(SetupThreads::chunkCount(np, kGrain));
+      th.forChunks(np, kGrain, [&](size_t k, size_t b, size_t e) {
+        for (size_t i = b; i < e; ++i) {
+          const double p[3] = {take ? double(nodes[i].x) : part.points.at(i, 0),
+                               take ? double(nodes[i].y) : part.points.at(i, 1),
+                               take ? double(nodes[i].z) : part.points.at(i, 2)};
+          for (double c : p)
+            if (!fitsFloat(c)) {
+              ff.byChunk[k] = "point " + std::to_string(i) + " has a non-finite or out-of-range coordinate";
+              return;
+            }
+          const double s = !pointValues ? 0.0 : take ? double(nodes[i].s) : sv.at(i);
+          if (!fitsFloat(s)) {
+            ff.byChunk[k] = "point " + std::to_string(i) + " has a non-finite or out-of-range scalar";
+            return;
+          }
+          nodes[i] = {float(p[0]), float(p[1]), float(p[2]), float(s)};
         }
-        for (int j = 0; j < 4; ++j) cell.v[j] = tet.v[j];
-      } else {
-        switch (mesh::orientNative(nodes.data(), int(type), cell.v)) {
-          case mesh::Orientation::ZeroVolume: ++out.report.zeroVolume; continue;
-          case mesh::Orientation::Inverted: ++out.report.inverted; break;
-          case mesh::Orientation::SelfIntersecting: ++out.report.selfIntersecting; break;
+      });
+      if (const std::string* m = ff.first()) fail(*m);
+    }
+    if (order == NodeOrder::GlobalIds) {
+      FirstFailure ff(SetupThreads::chunkCount(np, kGrain));
+      th.forChunks(np, kGrain, [&](size_t k, size_t b, size_t e) {
+        for (size_t i = b; i < e; ++i)
+          if (part.globalNodeIds.index(i) < 0) {
+            ff.byChunk[k] = "point " + std::to_string(i) + " has a negative or invalid global id";
+            return;
+          }
+      });
+      if (const std::string* m = ff.first()) fail(*m);
+    }
+    th.stage("checking and orienting the cells");
+    if (take) cv = std::move(owner->cells);
+    else cv.resize(nc);
+    if (mixedIn) types.resize(nc), tails.resize(nc);
+    if (cellData) {
+      if (take) values = std::move(owner->cellScalars);
+      else values.resize(nc);
+    }
+    const size_t chunks = SetupThreads::chunkCount(nc, kGrain);
+    std::vector<AssembleReport> counts(chunks);
+    FirstFailure ff(chunks);
+    th.forChunks(nc, kGrain, [&](size_t k, size_t b, size_t e) {
+      AssembleReport& n = counts[k];
+      for (size_t c = b; c < e; ++c) {
+        uint32_t v[8] = {};
+        const int64_t type = mixedIn ? part.cellTypes.index(c) : 10;
+        if (type != 10 && !isNativeType(int(type))) {
+          ff.byChunk[k] = "cell " + std::to_string(c) + " has type " + std::to_string(type) +
+                          ": expected 10 (tetrahedron), 11 (voxel), 12 (hexahedron), 13 (wedge) or 14 (pyramid)";
+          return;
+        }
+        const int slots = type == 10 ? 4 : 8;
+        for (int j = 0; j < slots; ++j) {
+          const int64_t x = take ? int64_t(cv[c].v[j]) : conn.index(c, j);
+          if (x < 0 || uint64_t(x) >= np) {
+            ff.byChunk[k] = std::string(type == 10 ? "tetrahedron " : "cell ") + std::to_string(c) + " uses point " +
+                            (x < 0 ? std::string("(invalid)") : std::to_string(x)) + ", outside [0, " +
+                            std::to_string(np) + ")";
+            return;
+          }
+          v[j] = uint32_t(x);
+        }
+        if (cellData) {
+          const double s = take ? double(values[c]) : sv.at(c);
+          if (!fitsFloat(s)) {
+            ff.byChunk[k] = "cell " + std::to_string(c) + " has a non-finite or out-of-range scalar";
+            return;
+          }
+          values[c] = float(s);
+        }
+        mesh::Orientation o;
+        if (type == 10) {
+          Cell tet{{v[0], v[1], v[2], v[3]}};
+          o = mesh::orient(nodes.data(), tet);
+          for (int j = 0; j < 4; ++j) v[j] = tet.v[j];
+        } else {
+          o = mesh::orientNative(nodes.data(), int(type), v);
+        }
+        switch (o) {
+          case mesh::Orientation::ZeroVolume: ++n.zeroVolume; cv[c].v[0] = kDropped; continue;
+          case mesh::Orientation::Inverted: ++n.inverted; break;
+          case mesh::Orientation::SelfIntersecting: ++n.selfIntersecting; break;
           case mesh::Orientation::Positive: break;
         }
+        for (int j = 0; j < 4; ++j) cv[c].v[j] = v[j];
+        if (mixedIn) {
+          types[c] = uint8_t(type);
+          for (int j = 0; j < 4; ++j) tails[c].v[j] = v[4 + j];
+        }
       }
-      cells.push_back(cell);
-      kept.push_back(uint32_t(c));
+    });
+    if (const std::string* m = ff.first()) fail(*m);
+    for (const AssembleReport& n : counts) {
+      out.report.zeroVolume += n.zeroVolume;
+      out.report.inverted += n.inverted;
+      out.report.selfIntersecting += n.selfIntersecting;
+    }
+    if (out.report.zeroVolume) {  // keep the others, in order
+      kept.reserve(nc - out.report.zeroVolume);
+      size_t w = 0;
+      for (size_t c = 0; c < nc; ++c) {
+        if (cv[c].v[0] == kDropped) continue;
+        kept.push_back(uint32_t(c));
+        cv[w] = cv[c];
+        if (mixedIn) types[w] = types[c], tails[w] = tails[c];
+        if (cellData) values[w] = values[c];
+        ++w;
+      }
+      cv.resize(w);
+      if (mixedIn) types.resize(w), tails.resize(w);
+      if (cellData) values.resize(w);
     }
   });
+  if (owner) *owner = TetMesh{};  // read: the caller's copy goes now, not after the set-up
+  out.report.checkSeconds = t.wtime() - clock;
   // Every rank with cells must agree on what the scalars are and how nodes
   // are ordered; ranks without cells follow them.
   const bool has = nc > 0;
@@ -165,128 +256,218 @@ Assembled assemble(const MeshPart& part, Distribution distribution, Transport& t
   if (agree[2] >= 0) order = NodeOrder(int(agree[2]));
 
   // Global cell ids: this rank's kept cells follow those of the ranks before it.
-  std::vector<double> counts(size_t(P), 0.0);
-  counts[size_t(me)] = double(cells.size());
-  t.allreduceSum(counts);
-  std::vector<uint64_t> firstOf(size_t(P) + 1, 0);
-  for (int r = 0; r < P; ++r) firstOf[size_t(r) + 1] = firstOf[size_t(r)] + uint64_t(counts[size_t(r)]);
-  const uint64_t first = firstOf[size_t(me)];
+  std::vector<double> rankCells(size_t(P), 0.0);
+  rankCells[size_t(me)] = double(cv.size());
+  t.allreduceSum(rankCells);
+  uint64_t first = 0;
+  for (int r = 0; r < me; ++r) first += uint64_t(rankCells[size_t(r)]);
+  const size_t nk = cv.size();
+  const bool anyNative = std::any_of(types.begin(), types.end(), [](uint8_t y) { return y != 10; });
+  auto partCell = [&](size_t k) { return kept.empty() ? uint32_t(k) : kept[k]; };
+  auto idOf = [&](uint32_t p) {
+    return order == NodeOrder::GlobalIds ? uint64_t(part.globalNodeIds.index(p)) : uint64_t(p);
+  };
 
-  // Destinations and per-destination records.
   ScalarRoute& route = out.route;
   route.sendPoints.assign(size_t(P), {});
   route.sendCells.assign(size_t(P), {});
-  const bool roundRobin = distribution == Distribution::RoundRobin && P > 1;
-  std::vector<std::vector<uint32_t>> cellsTo(static_cast<size_t>(P));
-  for (size_t k = 0; k < cells.size(); ++k) cellsTo[roundRobin ? size_t((first + k) % uint64_t(P)) : size_t(me)].push_back(uint32_t(k));
-  std::vector<std::vector<std::byte>> nodeOut(static_cast<size_t>(P)), cellOut(static_cast<size_t>(P));
-  std::vector<uint32_t> slot(np, UINT32_MAX);
-  for (int d = 0; d < P; ++d) {
-    auto& list = cellsTo[size_t(d)];
-    if (list.empty()) continue;
-    auto& pts = route.sendPoints[size_t(d)];
-    for (uint32_t k : list)
-      for (int j = 0; j < (cells[k].type == 10 ? 4 : 8); ++j) {
-        const uint32_t v = cells[k].v[j];
-        if (slot[v] == UINT32_MAX) slot[v] = 0, pts.push_back(v);
-      }
-    std::sort(pts.begin(), pts.end());
-    std::vector<NodeRecord> nr(pts.size());
-    for (size_t i = 0; i < pts.size(); ++i) {
-      const uint32_t p = pts[i];
-      slot[p] = uint32_t(i);
-      const uint64_t id = order == NodeOrder::GlobalIds ? uint64_t(part.globalNodeIds.index(p)) : uint64_t(p);
-      nr[i] = {nodes[p].x, nodes[p].y, nodes[p].z, nodes[p].s, id};
-    }
-    std::vector<CellRecord> cr(list.size());
-    auto& sc = route.sendCells[size_t(d)];
-    sc.reserve(list.size());
-    for (size_t i = 0; i < list.size(); ++i) {
-      const uint32_t k = list[i];
-      CellRecord& r = cr[i];
-      r.type = cells[k].type;
-      for (int j = 0; j < (r.type == 10 ? 4 : 8); ++j) r.v[j] = slot[cells[k].v[j]];
-      r.s = cellData ? float(part.cellScalars.at(kept[k])) : 0.0f;
-      sc.push_back(kept[k]);
-    }
-    for (uint32_t p : pts) slot[p] = UINT32_MAX;
-    nodeOut[size_t(d)] = asBytes(nr);
-    cellOut[size_t(d)] = asBytes(cr);
-  }
-  nodes = {};
-  cells = {};
   route.moved = roundRobin;
   route.pointCount = np;
   route.cellCount = nc;
-  std::vector<size_t> nodeSizes, cellSizes;
-  auto nodesIn = fromBytes<NodeRecord>(exchange(nodeOut, route.moved, t, &nodeSizes));
-  auto cellsIn = fromBytes<CellRecord>(exchange(cellOut, route.moved, t, &cellSizes));
-  route.sources = 0;
-  for (int s = 0; s < P; ++s) {
-    route.sources += nodeSizes[size_t(s)] > 0;
-    if (s != me) out.report.bytesReceived += nodeSizes[size_t(s)] + cellSizes[size_t(s)];
-  }
-
-  // Canonical order of the received nodes.
-  const size_t n = nodesIn.size();
+  TetMesh& m = out.mesh;
+  m.field = part.field;
   struct Key {
     uint64_t hi;
     uint32_t lo;
     uint32_t index;
   };
-  std::vector<Key> keys(n);
-  for (size_t i = 0; i < n; ++i) {
-    const NodeRecord& r = nodesIn[i];
-    if (order == NodeOrder::Coordinates)
-      keys[i] = {(uint64_t(orderedBits(r.x)) << 32) | orderedBits(r.y), orderedBits(r.z), uint32_t(i)};
-    else
-      keys[i] = {r.id, 0, uint32_t(i)};
-  }
   auto less = [](const Key& a, const Key& b) {
     return a.hi != b.hi ? a.hi < b.hi : a.lo != b.lo ? a.lo < b.lo : a.index < b.index;
   };
-  if (!std::is_sorted(keys.begin(), keys.end(), less)) std::sort(keys.begin(), keys.end(), less);
-  TetMesh& m = out.mesh;
-  m.field = part.field;
-  m.nodes.resize(n);
-  route.nodeFrom.resize(n);
-  std::vector<uint32_t> newIndex(n);
-  for (size_t i = 0; i < n; ++i) {
-    const NodeRecord& r = nodesIn[keys[i].index];
-    m.nodes[i] = {r.x, r.y, r.z, r.s};
-    route.nodeFrom[i] = keys[i].index;
-    newIndex[keys[i].index] = uint32_t(i);
-  }
-  nodesIn = {};
-  keys = {};
-  // Cells, with their indices into the concatenated node records.
-  m.cells.resize(cellsIn.size());
-  out.cellIds.resize(cellsIn.size());
-  const bool anyNative = std::any_of(cellsIn.begin(), cellsIn.end(), [](const CellRecord& r) { return r.type != 10; });
-  if (anyNative) m.cellTypes.resize(cellsIn.size()), m.cellTail.resize(cellsIn.size());
-  if (cellData) m.cellScalars.resize(cellsIn.size());
-  size_t c = 0, nodeBase = 0;
-  for (int s = 0; s < P; ++s) {
-    const size_t k = cellSizes[size_t(s)] / sizeof(CellRecord);
-    // Source s's cell j has global id firstOf[s] + j; round robin sent this
-    // rank those with id = me (mod P), in order.
-    const uint64_t f0 = firstOf[size_t(s)];
-    const uint64_t j0 = roundRobin ? (uint64_t(me) + uint64_t(P) - f0 % uint64_t(P)) % uint64_t(P) : 0;
-    const uint64_t step = roundRobin ? uint64_t(P) : 1;
-    for (size_t i = 0; i < k; ++i, ++c) {
-      const CellRecord& r = cellsIn[c];
-      for (int j = 0; j < 4; ++j) m.cells[c].v[j] = newIndex[nodeBase + r.v[j]];
-      if (anyNative) {
-        m.cellTypes[c] = uint8_t(r.type);
-        if (r.type != 10)
-          for (int j = 0; j < 4; ++j) m.cellTail[c].v[j] = newIndex[nodeBase + r.v[4 + j]];
+  auto keyOf = [&](float x, float y, float z, uint64_t id, uint32_t i) {
+    return order == NodeOrder::Coordinates ? Key{(uint64_t(orderedBits(x)) << 32) | orderedBits(y), orderedBits(z), i}
+                                           : Key{id, 0, i};
+  };
+  // Canonical order of n nodes: keyAt(i) is node i's key; put(j, i) makes
+  // node i the j-th. Returns the keys' sort, done on the threads.
+  auto canonical = [&](size_t n, auto keyAt) {
+    std::vector<Key> keys(n);
+    th.forChunks(n, kGrain, [&](size_t, size_t b, size_t e) {
+      for (size_t i = b; i < e; ++i) keys[i] = keyAt(i);
+    });
+    if (!std::is_sorted(keys.begin(), keys.end(), less)) th.sort(keys, less);
+    return keys;
+  };
+
+  if (!roundRobin) {
+    // The cells stay: orient, order and renumber them in place.
+    clock = t.wtime();
+    th.stage("ordering the nodes");
+    out.idFirst = first, out.idStep = 1;
+    route.allCells = out.report.zeroVolume == 0;
+    route.sendCells[size_t(me)] = std::move(kept);
+    std::vector<uint8_t> used(np, 0);
+    th.forChunks(nk, kGrain, [&](size_t, size_t b, size_t e) {
+      for (size_t c = b; c < e; ++c) {
+        for (uint32_t v : cv[c].v) std::atomic_ref<uint8_t>(used[v]).store(1, std::memory_order_relaxed);
+        if (anyNative && types[c] != 10)
+          for (uint32_t v : tails[c].v) std::atomic_ref<uint8_t>(used[v]).store(1, std::memory_order_relaxed);
       }
-      out.cellIds[c] = f0 + j0 + i * step;
-      if (cellData) m.cellScalars[c] = r.s;
+    });
+    auto& pts = route.sendPoints[size_t(me)];  // the points used, in increasing index
+    pts.reserve(size_t(std::count(used.begin(), used.end(), uint8_t(1))));
+    for (size_t i = 0; i < np; ++i)
+      if (used[i]) pts.push_back(uint32_t(i));
+    used = {};
+    route.sources = pts.empty() ? 0 : 1;
+    const size_t n = pts.size();
+    std::vector<Key> keys = canonical(n, [&](size_t i) {
+      const Node& a = nodes[pts[i]];
+      return keyOf(a.x, a.y, a.z, idOf(pts[i]), uint32_t(i));
+    });
+    m.nodes.resize(n);
+    route.nodeFrom.resize(n);
+    std::vector<uint32_t> newIndex(np);
+    th.forChunks(n, kGrain, [&](size_t, size_t b, size_t e) {
+      for (size_t i = b; i < e; ++i) {
+        const uint32_t j = keys[i].index;
+        m.nodes[i] = nodes[pts[j]];
+        route.nodeFrom[i] = j;
+        newIndex[pts[j]] = uint32_t(i);
+      }
+    });
+    nodes = {};
+    keys = {};
+    th.forChunks(nk, kGrain, [&](size_t, size_t b, size_t e) {
+      for (size_t c = b; c < e; ++c) {
+        for (uint32_t& v : cv[c].v) v = newIndex[v];
+        if (anyNative && types[c] != 10)
+          for (uint32_t& v : tails[c].v) v = newIndex[v];
+      }
+    });
+    m.cells = std::move(cv);
+    if (anyNative) m.cellTypes = std::move(types), m.cellTail = std::move(tails);
+    if (cellData) m.cellScalars = std::move(values);
+    out.report.orderSeconds = t.wtime() - clock;
+  } else {
+    // Round robin: global cell g goes to rank g mod P as node and cell
+    // records (written straight into the byte buffers that travel).
+    clock = t.wtime();
+    th.stage("dealing the cells");
+    out.idFirst = uint64_t(me), out.idStep = uint64_t(P);
+    std::vector<std::vector<std::byte>> nodeOut(static_cast<size_t>(P)), cellOut(static_cast<size_t>(P));
+    std::vector<uint32_t> slot(np, UINT32_MAX);
+    auto slotsOf = [&](size_t k, uint32_t v[8]) {
+      for (int j = 0; j < 4; ++j) v[j] = cv[k].v[j];
+      if (anyNative && types[k] != 10)
+        for (int j = 0; j < 4; ++j) v[4 + j] = tails[k].v[j];
+      return anyNative && types[k] != 10 ? 8 : 4;
+    };
+    for (int d = 0; d < P; ++d) {
+      // This rank's kept cells k with (first + k) mod P = d.
+      const size_t k0 = size_t((uint64_t(d) + uint64_t(P) - first % uint64_t(P)) % uint64_t(P));
+      if (k0 >= nk) continue;
+      const size_t count = (nk - k0 + size_t(P) - 1) / size_t(P);
+      auto& pts = route.sendPoints[size_t(d)];
+      for (size_t k = k0; k < nk; k += size_t(P)) {
+        uint32_t v[8];
+        const int q = slotsOf(k, v);
+        for (int j = 0; j < q; ++j)
+          if (slot[v[j]] == UINT32_MAX) slot[v[j]] = 0, pts.push_back(v[j]);
+      }
+      std::sort(pts.begin(), pts.end());
+      nodeOut[size_t(d)].resize(pts.size() * sizeof(NodeRecord));
+      for (size_t i = 0; i < pts.size(); ++i) {
+        const uint32_t p = pts[i];
+        slot[p] = uint32_t(i);
+        const NodeRecord r{nodes[p].x, nodes[p].y, nodes[p].z, nodes[p].s, idOf(p)};
+        std::memcpy(nodeOut[size_t(d)].data() + i * sizeof r, &r, sizeof r);
+      }
+      cellOut[size_t(d)].resize(count * sizeof(CellRecord));
+      auto& sc = route.sendCells[size_t(d)];
+      sc.reserve(count);
+      size_t i = 0;
+      for (size_t k = k0; k < nk; k += size_t(P), ++i) {
+        CellRecord r{};
+        uint32_t v[8];
+        const int q = slotsOf(k, v);
+        r.type = mixedIn ? types[k] : 10;
+        for (int j = 0; j < q; ++j) r.v[j] = slot[v[j]];
+        r.s = cellData ? values[k] : 0.0f;
+        std::memcpy(cellOut[size_t(d)].data() + i * sizeof r, &r, sizeof r);
+        sc.push_back(partCell(k));
+      }
+      for (uint32_t p : pts) slot[p] = UINT32_MAX;
     }
-    nodeBase += nodeSizes[size_t(s)] / sizeof(NodeRecord);
+    nodes = {}, cv = {}, types = {}, tails = {}, values = {}, kept = {}, slot = {};
+    std::vector<size_t> nodeSizes, cellSizes;
+    const std::vector<std::byte> nodesIn = exchange(nodeOut, true, t, &nodeSizes);
+    const std::vector<std::byte> cellsIn = exchange(cellOut, true, t, &cellSizes);
+    route.sources = 0;
+    for (int s = 0; s < P; ++s) {
+      route.sources += nodeSizes[size_t(s)] > 0;
+      if (s != me) out.report.bytesReceived += nodeSizes[size_t(s)] + cellSizes[size_t(s)];
+    }
+    out.report.exchangeSeconds = t.wtime() - clock;
+    clock = t.wtime();
+    th.stage("ordering the nodes");
+    auto nodeAt = [&](size_t i) {
+      NodeRecord r;
+      std::memcpy(&r, nodesIn.data() + i * sizeof r, sizeof r);
+      return r;
+    };
+    const size_t n = nodesIn.size() / sizeof(NodeRecord);
+    std::vector<Key> keys = canonical(n, [&](size_t i) {
+      const NodeRecord r = nodeAt(i);
+      return keyOf(r.x, r.y, r.z, r.id, uint32_t(i));
+    });
+    m.nodes.resize(n);
+    route.nodeFrom.resize(n);
+    std::vector<uint32_t> newIndex(n);
+    th.forChunks(n, kGrain, [&](size_t, size_t b, size_t e) {
+      for (size_t i = b; i < e; ++i) {
+        const NodeRecord r = nodeAt(keys[i].index);
+        m.nodes[i] = {r.x, r.y, r.z, r.s};
+        route.nodeFrom[i] = keys[i].index;
+        newIndex[keys[i].index] = uint32_t(i);
+      }
+    });
+    keys = {};
+    // Cells, with their indices into the concatenated node records.
+    const size_t cells = cellsIn.size() / sizeof(CellRecord);
+    auto cellAt = [&](size_t c) {
+      CellRecord r;
+      std::memcpy(&r, cellsIn.data() + c * sizeof r, sizeof r);
+      return r;
+    };
+    bool native = false;
+    for (size_t c = 0; c < cells && !native; ++c) native = cellAt(c).type != 10;
+    m.cells.resize(cells);
+    if (native) m.cellTypes.resize(cells), m.cellTail.resize(cells);
+    if (cellData) m.cellScalars.resize(cells);
+    std::vector<size_t> baseOf(size_t(P) + 1, 0), cellBase(size_t(P) + 1, 0);
+    for (int s = 0; s < P; ++s) {
+      baseOf[size_t(s) + 1] = baseOf[size_t(s)] + nodeSizes[size_t(s)] / sizeof(NodeRecord);
+      cellBase[size_t(s) + 1] = cellBase[size_t(s)] + cellSizes[size_t(s)] / sizeof(CellRecord);
+    }
+    th.forChunks(cells, kGrain, [&](size_t, size_t b, size_t e) {
+      int s = int(std::upper_bound(cellBase.begin(), cellBase.end(), b) - cellBase.begin()) - 1;
+      for (size_t c = b; c < e; ++c) {
+        while (c >= cellBase[size_t(s) + 1]) ++s;
+        const size_t nodeBase = baseOf[size_t(s)];
+        const CellRecord r = cellAt(c);
+        for (int j = 0; j < 4; ++j) m.cells[c].v[j] = newIndex[nodeBase + r.v[j]];
+        if (native) {
+          m.cellTypes[c] = uint8_t(r.type);
+          if (r.type != 10)
+            for (int j = 0; j < 4; ++j) m.cellTail[c].v[j] = newIndex[nodeBase + r.v[4 + j]];
+        }
+        if (cellData) m.cellScalars[c] = r.s;
+      }
+    });
+    out.report.orderSeconds = t.wtime() - clock;
   }
-  globalScalarRange(m, t);
+  globalScalarRange(m, t, th);
   return out;
 }
 
@@ -305,7 +486,7 @@ void splitNativeCells(Assembled& a) {
       Cell cell{{t.v[0], t.v[1], t.v[2], t.v[3]}};
       if (mesh::orient(m.nodes.data(), cell) == mesh::Orientation::ZeroVolume) return;
       cells.push_back(cell);
-      ids.push_back(a.cellIds.empty() ? 0 : a.cellIds[c] * 8 + k++);
+      ids.push_back((a.cellIds.empty() ? a.idFirst + c * a.idStep : a.cellIds[c]) * 8 + k++);
       parent.push_back(uint32_t(c));
       if (!m.cellScalars.empty()) values.push_back(m.cellScalars[c]);
     };
@@ -321,21 +502,29 @@ void splitNativeCells(Assembled& a) {
   m.cellTypes = {};
   m.cellTail = {};
   if (!m.cellScalars.empty()) m.cellScalars = std::move(values);
-  if (!a.cellIds.empty()) a.cellIds = std::move(ids);
+  a.cellIds = std::move(ids);
 }
 
-void globalScalarRange(TetMesh& m, Transport& t) {
-  double lo = 1e300, hi = -1e300;
-  if (!m.cellScalars.empty()) {
-    for (float s : m.cellScalars) lo = std::min(lo, double(s)), hi = std::max(hi, double(s));
-  } else {
-    for (size_t c = 0; c < m.cells.size(); ++c) {
+void globalScalarRange(TetMesh& m, Transport& t, const SetupThreads& th) {
+  // Per chunk, then over the chunks: a min and a max are the same in any order.
+  const bool cells = !m.cellScalars.empty();
+  const size_t n = m.cells.size(), grain = size_t(1) << 16;
+  std::vector<double> lo(SetupThreads::chunkCount(n, grain), 1e300), hi(lo.size(), -1e300);
+  th.forChunks(n, grain, [&](size_t k, size_t b, size_t e) {
+    double l = 1e300, h = -1e300;
+    for (size_t c = b; c < e; ++c) {
+      if (cells) {
+        l = std::min(l, double(m.cellScalars[c])), h = std::max(h, double(m.cellScalars[c]));
+        continue;
+      }
       uint32_t v[8];
-      const int k = m.cellNodes(c, v);
-      for (int i = 0; i < k; ++i) lo = std::min(lo, double(m.nodes[v[i]].s)), hi = std::max(hi, double(m.nodes[v[i]].s));
+      const int q = m.cellNodes(c, v);
+      for (int i = 0; i < q; ++i) l = std::min(l, double(m.nodes[v[i]].s)), h = std::max(h, double(m.nodes[v[i]].s));
     }
-  }
-  double r[2] = {lo, -hi};
+    lo[k] = l, hi[k] = h;
+  });
+  double r[2] = {1e300, 1e300};
+  for (size_t k = 0; k < lo.size(); ++k) r[0] = std::min(r[0], lo[k]), r[1] = std::min(r[1], -hi[k]);
   t.allreduceMin(r);
   m.scalarMin = r[0] < 1e300 ? r[0] : 0.0;
   m.scalarMax = r[0] < 1e300 ? -r[1] : 0.0;
@@ -361,14 +550,17 @@ void routeScalars(const ScalarRoute& route, const MeshPart& values, const std::v
                        " values for " + std::to_string(want) + (cellData ? " cells" : " points"));
     for (int d = 0; d < P; ++d) {
       const auto& list = cellData ? route.sendCells[size_t(d)] : route.sendPoints[size_t(d)];
-      std::vector<float> v(list.size());
-      for (size_t i = 0; i < list.size(); ++i) {
-        if (list[i] >= sv.count)
+      const bool every = cellData && route.allCells && d == me;  // (every cell, in order: list left empty)
+      const size_t count = every ? route.cellCount : list.size();
+      std::vector<float> v(count);
+      for (size_t i = 0; i < count; ++i) {
+        const size_t at = every ? i : list[i];
+        if (at >= sv.count)
           throw InputError(who + ": " + std::to_string(sv.count) + " scalars, but the mesh has more " +
                            (cellData ? "cells" : "points"));
-        const double x = sv.at(list[i]);
+        const double x = sv.at(at);
         if (!fitsFloat(x))
-          throw InputError(who + ": " + (cellData ? "cell " : "point ") + std::to_string(list[i]) +
+          throw InputError(who + ": " + (cellData ? "cell " : "point ") + std::to_string(at) +
                            " has a non-finite or out-of-range scalar");
         v[i] = float(x);
       }

@@ -3,25 +3,36 @@
 #include <algorithm>
 #include <cstring>
 #include <functional>
+#include <type_traits>
+#include <utility>
 
 namespace tetvr::partition {
 
-KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, const std::vector<uint64_t>& cellIds) {
+KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, CellIdRule ids, const SetupThreads& th) {
   if (nregions < 1) throw InputError("regions must be at least 1");
   const size_t n = mesh.cells.size();
+  constexpr size_t kGrain = size_t(1) << 15;
+  const size_t chunks = SetupThreads::chunkCount(n, kGrain);
+  th.stage("building the k-d tree");
   // A cell's centroid: the mean of its node slots (a tetrahedron's four).
   std::vector<float> centroid(n * 3);
-  Bounds local;  // the root box: the global bounds of all nodes used
-  for (size_t c = 0; c < n; ++c) {
-    uint32_t v[8];
-    const int k = mesh.cellNodes(c, v);
-    for (int a = 0; a < 3; ++a) {
-      double s = 0;
-      for (int i = 0; i < k; ++i) s += (&mesh.nodes[v[i]].x)[a];
-      centroid[3 * c + size_t(a)] = float(s / k);
+  std::vector<Bounds> chunkBounds(chunks);  // the root box: the global bounds of all nodes used
+  th.forChunks(n, kGrain, [&](size_t k, size_t b, size_t e) {
+    Bounds& local = chunkBounds[k];
+    for (size_t c = b; c < e; ++c) {
+      uint32_t v[8];
+      const int q = mesh.cellNodes(c, v);
+      for (int a = 0; a < 3; ++a) {
+        double s = 0;
+        for (int i = 0; i < q; ++i) s += (&mesh.nodes[v[i]].x)[a];
+        centroid[3 * c + size_t(a)] = float(s / q);
+      }
+      for (int i = 0; i < q; ++i) local.extend(Vec3(mesh.nodes[v[i]].x, mesh.nodes[v[i]].y, mesh.nodes[v[i]].z));
     }
-    for (int i = 0; i < k; ++i) local.extend(Vec3(mesh.nodes[v[i]].x, mesh.nodes[v[i]].y, mesh.nodes[v[i]].z));
-  }
+  });
+  Bounds local;
+  for (const Bounds& b : chunkBounds)
+    if (!b.empty()) local.extend(b);
   double lo[3] = {local.lo.x, local.lo.y, local.lo.z}, hi[3] = {local.hi.x, local.hi.y, local.hi.z};
   comm.allreduceMin(lo);
   comm.allreduceMax(hi);
@@ -29,7 +40,9 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, const std::vect
   KdTree tree;
   std::vector<std::vector<uint32_t>> members(1);
   members[0].resize(n);
-  for (size_t c = 0; c < n; ++c) members[0][c] = uint32_t(c);
+  th.forChunks(n, kGrain, [&](size_t, size_t b, size_t e) {
+    for (size_t c = b; c < e; ++c) members[0][c] = uint32_t(c);
+  });
   tree.regions.push_back({});
   tree.regions[0].box.lo = Vec3(lo[0], lo[1], lo[2]);
   tree.regions[0].box.hi = Vec3(hi[0], hi[1], hi[2]);
@@ -60,10 +73,16 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, const std::vect
     const int axis = reg.level % 3;
     // Local median proposal along the axis.
     auto& mem = members[size_t(r)];
+    // Threads only for big regions: below a million cells a pass takes less
+    // than waking the threads may (a loaded machine); the result is the same.
+    SetupThreads split;
+    if (mem.size() >= (size_t(1) << 20)) split.pool = th.pool;
     double proposal[2] = {0, 0};
     if (!mem.empty()) {
       std::vector<float> vals(mem.size());
-      for (size_t i = 0; i < mem.size(); ++i) vals[i] = centroid[3 * mem[i] + size_t(axis)];
+      split.forChunks(mem.size(), kGrain, [&](size_t, size_t b, size_t e) {
+        for (size_t i = b; i < e; ++i) vals[i] = centroid[3 * mem[i] + size_t(axis)];
+      });
       auto mid = vals.begin() + long(vals.size() / 2);
       std::nth_element(vals.begin(), mid, vals.end());
       proposal[0] = *mid;
@@ -81,8 +100,28 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, const std::vect
       cut = s / k;
     }
     comm.broadcast({&cut, 1}, 0);
+    // Each side keeps the members' order: chunk by chunk, then joined in chunk order.
     std::vector<uint32_t> left, right;
-    for (uint32_t c : mem) (centroid[3 * c + size_t(axis)] < cut ? left : right).push_back(c);
+    {
+      const size_t k = SetupThreads::chunkCount(mem.size(), kGrain);
+      std::vector<size_t> leftOf(k + 1, 0);
+      split.forChunks(mem.size(), kGrain, [&](size_t q, size_t b, size_t e) {
+        size_t l = 0;
+        for (size_t i = b; i < e; ++i) l += centroid[3 * mem[i] + size_t(axis)] < cut;
+        leftOf[q + 1] = l;
+      });
+      for (size_t q = 0; q < k; ++q) leftOf[q + 1] += leftOf[q];
+      left.resize(leftOf[k]);
+      right.resize(mem.size() - leftOf[k]);
+      split.forChunks(mem.size(), kGrain, [&](size_t q, size_t b, size_t e) {
+        size_t l = leftOf[q], rr = b - leftOf[q];
+        for (size_t i = b; i < e; ++i) {
+          const uint32_t c = mem[i];
+          if (centroid[3 * c + size_t(axis)] < cut) left[l++] = c;
+          else right[rr++] = c;
+        }
+      });
+    }
     double counts[2] = {double(left.size()), double(right.size())};
     comm.allreduceSum(counts);
     if (counts[0] == 0 || counts[1] == 0) {
@@ -125,50 +164,87 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, const std::vect
     members.push_back(std::move(right));
   }
 
+  centroid = {};
   // Reorder this rank's cells region by region; agree on the true bounds and
-  // on the range of global cell ids (local cell c is global c P + rank).
+  // on the range of global cell ids.
   const size_t R = tree.regions.size();
   const uint64_t P = uint64_t(comm.size()), me = uint64_t(comm.rank());
-  auto globalId = [&](uint32_t c) { return cellIds.empty() ? uint64_t(c) * P + me : cellIds[c]; };
-  std::vector<Cell> cells;
-  cells.reserve(n);
-  std::vector<uint8_t> types;
-  std::vector<CellTail> tails;
-  if (mesh.mixed()) types.reserve(n), tails.reserve(n);
-  std::vector<float> values;
-  values.reserve(mesh.cellScalars.size());
-  tree.cellOrder.reserve(n);
-  std::vector<double> bnd(8 * R);
-  for (size_t r = 0; r < R; ++r) {
-    KdRegion& reg = tree.regions[r];
-    // A region's cells in global id order: the serial visiting order, which
-    // the ordered merge relies on (each rank's segments come in that order).
+  auto globalId = [&](uint32_t c) {
+    return ids.list && !ids.list->empty() ? (*ids.list)[c]
+           : ids.step ? ids.first + uint64_t(c) * ids.step
+                      : uint64_t(c) * P + me;
+  };
+  // A region's cells in global id order: the serial visiting order, which
+  // the ordered merge relies on (each rank's segments come in that order).
+  // (Ids increase with the local index, and a split keeps the members'
+  // order: this is a check, not a sort, unless a caller's ids say otherwise.)
+  th.forChunks(R, 1, [&](size_t r, size_t, size_t) {
     auto& mem = members[r];
     auto byId = [&](uint32_t a, uint32_t b) { return globalId(a) < globalId(b); };
     if (!std::is_sorted(mem.begin(), mem.end(), byId)) std::sort(mem.begin(), mem.end(), byId);
-    reg.begin = uint32_t(cells.size());
-    Bounds b;
-    double idLo = 1e300, idHi = -1e300;
-    for (uint32_t c : members[r]) {
-      cells.push_back(mesh.cells[c]);
-      if (mesh.mixed()) types.push_back(mesh.cellTypes[c]), tails.push_back(mesh.cellTail[c]);
-      tree.cellOrder.push_back(c);
-      if (!mesh.cellScalars.empty()) values.push_back(mesh.cellScalars[c]);
-      idLo = std::min(idLo, double(globalId(c)));
-      idHi = std::max(idHi, double(globalId(c)));
-      uint32_t v[8];
-      const int k = mesh.cellNodes(c, v);
-      for (int i = 0; i < k; ++i) b.extend(Vec3(mesh.nodes[v[i]].x, mesh.nodes[v[i]].y, mesh.nodes[v[i]].z));
+  });
+  tree.cellOrder.resize(n);
+  {
+    uint32_t at = 0;
+    for (size_t r = 0; r < R; ++r) {
+      tree.regions[r].begin = at;
+      std::copy(members[r].begin(), members[r].end(), tree.cellOrder.begin() + at);
+      at += uint32_t(members[r].size());
+      tree.regions[r].end = at;
+      members[r] = {};
     }
-    reg.end = uint32_t(cells.size());
-    for (int a = 0; a < 3; ++a) {
-      bnd[8 * r + size_t(a)] = b.lo[a];
-      bnd[8 * r + 3 + size_t(a)] = -b.hi[a];
-    }
-    const bool any = !members[r].empty();
-    bnd[8 * r + 6] = any ? idLo : 1e300;
-    bnd[8 * r + 7] = any ? -idHi : 1e300;
   }
+  members = {};
+  const std::vector<uint32_t>& order = tree.cellOrder;
+  // The true bounds of each region's cells: per chunk of the new order, then
+  // joined (a min and a max: the same in any order).
+  std::vector<std::vector<std::pair<size_t, Bounds>>> partial(chunks);
+  th.forChunks(n, kGrain, [&](size_t k, size_t b, size_t e) {
+    size_t r = 0;
+    while (tree.regions[r].end <= b) ++r;
+    Bounds box;
+    for (size_t i = b; i < e; ++i) {
+      while (i >= tree.regions[r].end) {
+        partial[k].push_back({r, box});
+        box = Bounds{};
+        ++r;
+      }
+      uint32_t v[8];
+      const int q = mesh.cellNodes(order[i], v);
+      for (int j = 0; j < q; ++j) box.extend(Vec3(mesh.nodes[v[j]].x, mesh.nodes[v[j]].y, mesh.nodes[v[j]].z));
+    }
+    partial[k].push_back({r, box});
+  });
+  std::vector<double> bnd(8 * R);
+  {
+    std::vector<Bounds> boxes(R);
+    for (auto& list : partial)
+      for (auto& [r, box] : list)
+        if (!box.empty()) boxes[r].extend(box);
+    for (size_t r = 0; r < R; ++r) {
+      const KdRegion& reg = tree.regions[r];
+      for (int a = 0; a < 3; ++a) {
+        bnd[8 * r + size_t(a)] = boxes[r].lo[a];
+        bnd[8 * r + 3 + size_t(a)] = -boxes[r].hi[a];
+      }
+      const bool any = reg.end > reg.begin;
+      bnd[8 * r + 6] = any ? double(globalId(order[reg.begin])) : 1e300;
+      bnd[8 * r + 7] = any ? -double(globalId(order[reg.end - 1])) : 1e300;
+    }
+  }
+  // The cells (and their types, tails and values) in the new order.
+  auto permute = [&](auto& v) {
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    std::vector<T> w(v.size());
+    th.forChunks(n, kGrain, [&](size_t, size_t b, size_t e) {
+      for (size_t i = b; i < e; ++i) w[i] = v[order[i]];
+    });
+    v = std::move(w);
+  };
+  th.stage("ordering the cells");
+  permute(mesh.cells);
+  if (mesh.mixed()) permute(mesh.cellTypes), permute(mesh.cellTail);
+  if (!mesh.cellScalars.empty()) permute(mesh.cellScalars);
   comm.allreduceMin(bnd);
   for (size_t r = 0; r < R; ++r)
     for (int a = 0; a < 3; ++a) {
@@ -186,13 +262,9 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, const std::vect
       if (bnd[8 * r + 6] >= 1e300) continue;  // no cells on any rank
       const double g0 = bnd[8 * r + 6];
       reg.placeWidth = uint32_t((-bnd[8 * r + 7] - g0 + 1) * scale) + 1;
-      for (size_t i = 0; i < members[r].size(); ++i)
-        tree.cellPlace[reg.begin + i] = uint32_t((double(globalId(members[r][i])) - g0) * scale);
+      for (size_t i = reg.begin; i < reg.end; ++i) tree.cellPlace[i] = uint32_t((double(globalId(order[i])) - g0) * scale);
     }
   }
-  mesh.cells = std::move(cells);
-  if (mesh.mixed()) mesh.cellTypes = std::move(types), mesh.cellTail = std::move(tails);
-  if (!mesh.cellScalars.empty()) mesh.cellScalars = std::move(values);
   return tree;
 }
 

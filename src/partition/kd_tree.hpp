@@ -10,6 +10,7 @@
 
 #include "tetvr/mesh.hpp"
 #include "tetvr/transport.hpp"
+#include "partition/setup_threads.hpp"
 
 namespace tetvr::partition {
 
@@ -48,10 +49,18 @@ class KdTree {
   uint64_t hash() const;
 };
 
-// Builds the tree over `mesh.cells` (this rank's cells; `cellIds` their global
-// ids, the serial visiting order; empty: the round-robin share, local cell c
-// is global cell c P + rank) and reorders them (and their cell values) so
-// that each region's cells are contiguous. `regions` >= 1.
-KdTree buildKdTree(TetMesh& mesh, int regions, Transport& comm, const std::vector<uint64_t>& cellIds = {});
+// Each local cell's global id (the serial visiting order), increasing with
+// the local index: `list[c]` where given, else first + c step (step 0: the
+// round-robin share, c P + rank).
+struct CellIdRule {
+  const std::vector<uint64_t>* list = nullptr;
+  uint64_t first = 0, step = 0;
+};
+
+// Builds the tree over `mesh.cells` (this rank's cells, ids by `ids`) and
+// reorders them (and their cell values) so that each region's cells are
+// contiguous. `regions` >= 1. The work runs on `threads`; the tree and the
+// order are the same for any thread count.
+KdTree buildKdTree(TetMesh& mesh, int regions, Transport& comm, CellIdRule ids = {}, const SetupThreads& threads = {});
 
 }  // namespace tetvr::partition

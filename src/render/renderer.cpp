@@ -154,23 +154,34 @@ struct Renderer::Impl : render::RendererState {};
 
 namespace render {
 
-void RendererState::build(const MeshPart& p, const RenderOptions& o, Transport* transport) {
+void RendererState::build(const MeshPart& p, const RenderOptions& o, Transport* transport, TetMesh* owner) {
   options = o;
   t = transport ? transport : &serial;
   parallel = t->size() > 1;
   options.validate();
   setup.simd = resolveSimdPath(options.simd);  // (an InputError on every rank alike for a path the CPU lacks)
   span = spanKernel(setup.simd);
+  stagePeakBytes();  // (what came before: the caller's)
   const double t0 = t->wtime();
   allOrFail(*t, [&] { checkRunMemory(p, options, *t); });
-  partition::Assembled a = partition::assemble(p, options.distribution, *t);
+  // The set-up runs on this rank's threads (its own count: the frames' may
+  // be fewer, see startThreads); the result does not depend on how many.
+  pool = std::make_unique<WorkerPool>(options.threads > 0 ? options.threads : defaultThreadCount());
+  partition::SetupThreads th{pool.get(), options.setupProgress};
+  setup.inputCells = p.tets.count + p.cells.count;
+  partition::Assembled a = partition::assemble(p, options.distribution, *t, th, owner);
+  double clock = t->wtime();
   if (options.splitCells) partition::splitNativeCells(a);
+  setup.splitSeconds = t->wtime() - clock;
   mesh = std::move(a.mesh);
   route = std::move(a.route);
-  setup.inputCells = p.tets.count + p.cells.count;
   setup.zeroVolume = a.report.zeroVolume;
   setup.inverted = a.report.inverted;
   setup.selfIntersecting = a.report.selfIntersecting;
+  setup.checkSeconds = a.report.checkSeconds;
+  setup.exchangeSeconds = a.report.exchangeSeconds;
+  setup.orderSeconds = a.report.orderSeconds;
+  setup.tookMesh = a.report.tookOwner;
   for (size_t c = 0; c < mesh.cells.size(); ++c) setup.nativeCells += !mesh.isTet(c);
   setup.cells = mesh.cells.size();
   setup.nodes = mesh.nodes.size();
@@ -180,10 +191,17 @@ void RendererState::build(const MeshPart& p, const RenderOptions& o, Transport* 
   setup.totalCells = uint64_t(total);
   if (setup.totalCells == 0)  // (known on every rank: after the reduction)
     throw SharedInputError("the mesh has no cells with non-zero volume: nothing to render");
-  tree = partition::buildKdTree(mesh, options.regions, *t, a.cellIds);
+  clock = t->wtime();
+  tree = partition::buildKdTree(mesh, options.regions, *t, {&a.cellIds, a.idFirst, a.idStep}, th);
+  a = {};
   for (auto& r : tree.regions) bounds.extend(r.cellBounds);
+  setup.kdTreeSeconds = t->wtime() - clock;
+  clock = t->wtime();
+  th.stage("starting the threads");
   startThreads();
+  setup.threadsSeconds = t->wtime() - clock;
   setup.seconds = t->wtime() - t0;
+  setup.peakBytes = stagePeakBytes();
 }
 
 void RendererState::startThreads() {
@@ -207,6 +225,7 @@ void RendererState::startThreads() {
   }
   lanes.clear();
   lanes.resize(size_t(T));
+  if (!pool || pool->size() != T) pool.reset();  // (the set-up's, kept where the count agrees)
   if (parallel) {
     comm::ExchangeOptions eo;
     eo.depth = options.bufferDepthFor(t->size());
@@ -223,7 +242,7 @@ void RendererState::startThreads() {
           [l] { l->merge->release(); });
     }
   }
-  pool = std::make_unique<WorkerPool>(T);
+  if (!pool) pool = std::make_unique<WorkerPool>(T);
   stats::secondsPerTick();  // calibrated once, here rather than in the first frame
   stats::switchCostSeconds();
   setup.threads = T;
@@ -245,6 +264,13 @@ Renderer::Renderer(const MeshPart& part, const RenderOptions& options, Transport
 }
 Renderer::Renderer(const TetMesh& mesh, const RenderOptions& options, Transport* transport) : m_impl(new Impl) {
   m_impl->build(viewAsPart(mesh), options, transport);
+}
+
+Renderer::Renderer(TetMesh&& mesh, const RenderOptions& options, Transport* transport, const MeshPart* part)
+    : m_impl(new Impl) {
+  TetMesh owned = std::move(mesh);  // (the caller's is empty from here, whatever happens)
+  const MeshPart view = part ? *part : viewAsPart(owned);
+  m_impl->build(view, options, transport, &owned);
 }
 
 Renderer::~Renderer() = default;
@@ -289,12 +315,31 @@ Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameSt
   return img;
 }
 
-size_t peakResidentBytes() {
+namespace {
+size_t vmHwm() {
   std::ifstream in("/proc/self/status");
   std::string line;
   while (std::getline(in, line))
     if (line.rfind("VmHWM:", 0) == 0) return size_t(std::stoull(line.substr(6))) * 1024;
   return 0;
+}
+// The highest VmHWM before a stage reset it (stagePeakBytes).
+std::atomic<size_t> g_peakBefore{0};
+}  // namespace
+
+size_t peakResidentBytes() { return std::max(vmHwm(), g_peakBefore.load()); }
+
+size_t stagePeakBytes() {
+  const size_t peak = vmHwm();
+  size_t seen = g_peakBefore.load();
+  while (peak > seen && !g_peakBefore.compare_exchange_weak(seen, peak)) {
+  }
+  // Linux: writing 5 to clear_refs resets VmHWM to the current resident size.
+  if (std::FILE* f = std::fopen("/proc/self/clear_refs", "w")) {
+    std::fputs("5", f);
+    std::fclose(f);
+  }
+  return peak;
 }
 
 }  // namespace tetvr

@@ -55,7 +55,8 @@ struct RendererState {
     if (cancel && cancel->load(std::memory_order_relaxed)) throw Cancelled();
   }
 
-  void build(const MeshPart& p, const RenderOptions& o, Transport* transport);
+  // `owner`: the mesh `p` views, taken (Renderer(TetMesh&&)); may be null.
+  void build(const MeshPart& p, const RenderOptions& o, Transport* transport, TetMesh* owner = nullptr);
   // The threads: how many, their bands and channels.
   void startThreads();
   // Drops what is sized for the image (a new size).
