@@ -14,6 +14,7 @@
 
 #include "cli_world.hpp"
 #include "commands.hpp"
+#include "progress_line.hpp"
 #include "tetvr/mesh_share.hpp"
 #include "tetvr/output_guard.hpp"
 #include "tetvr/renderer.hpp"
@@ -217,7 +218,25 @@ void addRender(CLI::App& app) {
     rd.tetrahedralize = TetrahedralizeOptions{fields[0], o->mergePoints, o->cellToPoint};
     rd.keepGrids = fields.size() > 1;
     SeriesReader series(rd, world);
+    // Reading and set-up of a big mesh take a while: a progress line on a
+    // terminal (rank 0), and their times and peaks in the stats.
+    ProgressLine progress(root && isatty(2));
+    {
+      std::error_code ec;
+      const auto bytes = std::filesystem::file_size(steps[0], ec);
+      progress.start("tetvr: reading " + std::filesystem::path(steps[0]).filename().string() +
+                     (ec ? std::string() : " (" + std::to_string((bytes + (1 << 19)) >> 20) + " MB)"));
+    }
+    const double readStart = world.wtime();
     MeshShare share = series.read(steps[0], qs.empty() ? std::string() : qs[0]);
+    const double readSeconds = world.wtime() - readStart;
+    const size_t readPeak = stagePeakBytes();
+    const uint64_t readCells = share.mesh.cells.size();
+    {
+      char line[96];
+      std::snprintf(line, sizeof line, "tetvr: read %llu cells in %.1f s", (unsigned long long)readCells, readSeconds);
+      progress.finish(line);
+    }
     if (root) {
       if (share.report.fieldFromCells)
         std::cerr << "tetvr: note: cell array '" << share.report.field << "' rendered "
@@ -229,10 +248,23 @@ void addRender(CLI::App& app) {
                         : o->distribution == "as-read"   ? Distribution::AsGiven
                                                          : share.distribution;
     failAt("distribute", world);
-    auto renderer = std::make_unique<Renderer>(share.part(), ropt, &world);
+    ropt.setupProgress = [&](const char* stage) { progress.start(std::string("tetvr: set-up: ") + stage); };
+    std::unique_ptr<Renderer> renderer;
+    if (!rd.keepGrids) {
+      // The renderer takes the mesh that was read (no second copy of it), and the rest of the share goes.
+      const MeshPart part = share.part();
+      renderer = std::make_unique<Renderer>(std::move(share.mesh), ropt, &world, &part);
+      share = MeshShare{};
+    } else {
+      renderer = std::make_unique<Renderer>(share.part(), ropt, &world);
+    }
     const SetupStats setup = renderer->setupStats();
+    {
+      char line[96];
+      std::snprintf(line, sizeof line, "tetvr: set-up in %.1f s", setup.seconds);
+      progress.finish(line);
+    }
     if (root && !setup.threadNote.empty()) std::cerr << "tetvr: note: " << setup.threadNote << "\n";
-    if (!rd.keepGrids) share = MeshShare{};  // the renderer holds what it needs
     const Bounds b = renderer->bounds();
 
     Camera base;
@@ -274,6 +306,7 @@ void addRender(CLI::App& app) {
     const bool tty = root && isatty(2);
     int frame = 0;
     bool warnedBlank = false;
+    size_t framePeak = 0;  // the first frame's peak (its images' buffers made)
     for (size_t s = 0; s < steps.size(); ++s) {
       double tRead = 0, tSet = 0;
       if (s > 0) {  // a time step: new values for the same cells
@@ -306,6 +339,7 @@ void addRender(CLI::App& app) {
           FrameStats st;
           if (frame == 1) failAt("frame", world);
           Image img = renderer->render(cam, tf, &st);
+          if (frame == 0) framePeak = stagePeakBytes();
           rec.addFrame(world, st, {{"camera", cam.toJson()}, {"step", s}, {"field", renderer->field()}});
           // A write that fails on rank 0 ends every rank (none waits for the next frame).
           rootOrFail(world, [&] {
@@ -346,6 +380,8 @@ void addRender(CLI::App& app) {
     }
     if (tty) std::cerr << "\n";
     rec.addRanks(world);
+    const nlohmann::json memory = memoryStagesJson(world, {double(readPeak), double(setup.peakBytes), double(framePeak)},
+                                                   double(readCells), double(setup.cells));
     if (!o->stats.empty()) rootOrFail(world, [&] {
       nlohmann::json info;
       info["mesh"] = steps[0];
@@ -358,8 +394,12 @@ void addRender(CLI::App& app) {
       info["machine"] = {{"mpi", cli::mpiVersion()}};
       info["distribution"] = {{"bytes_received_rank0", setup.bytesReceived}, {"seconds", setup.seconds}};
       info["setup_s"] = setup.seconds;
+      info["setup"] = setupPartsJson(setup);
+      info["read_s"] = readSeconds;
+      info["read"] = {{"cells_rank0", readCells}};
       info["transfer_function"] = tfs[0].toJson();
       if (steps.size() > 1) info["steps"] = stepJson;
+      info["memory"] = memory;
       rec.write(o->stats, info);
     });
     if (root) {

@@ -72,5 +72,13 @@ nlohmann::json frameStatsJson(const FrameStats& s, int rank);
 // rows the renderer chose (else the options' values, 0: automatic).
 nlohmann::json settingsJson(const RenderOptions& o, int ranks, const SetupStats* setup = nullptr);
 std::string cpuModel();
+// The set-up's parts (the stats file's "setup": seconds of each stage).
+nlohmann::json setupPartsJson(const SetupStats& setup);
+// Collective: each rank's peak resident bytes in the stages of a run
+// (`peaks`: reading, set-up, first frame; stagePeakBytes), with the cells it
+// read and the cells it draws; the stats file's "memory" on rank 0 (per
+// rank, per cell; empty elsewhere).
+nlohmann::json memoryStagesJson(Transport& transport, const std::array<double, 3>& peaks, double readCells,
+                                double cells);
 
 }  // namespace tetvr
