@@ -3,6 +3,7 @@
 #include "render/image_partition.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <unordered_map>
 
 #include "render/native_cell.hpp"
@@ -116,6 +117,45 @@ ModelResult ScaleModel::predict(int P, Interleave mode, int depth, int threads, 
   r.mergeImbalance = sumIn > 0 ? maxIn / (sumIn / P) : 1;
   r.meanMessages = sumMsg / P;
   return r;
+}
+
+void ScaleModel::countNodes(const TetMesh& mesh, ModelResult& r) {
+  const size_t P = r.perRank.size();
+  // One pass per rank over its cells, a stamp per node: a node counts once per rank.
+  std::vector<uint32_t> stamp(mesh.nodes.size(), UINT32_MAX);
+  for (size_t q = 0; q < P; ++q) {
+    uint64_t n = 0;
+    for (size_t c = q; c < mesh.cells.size(); c += P) {
+      uint32_t v[8];
+      const int k = mesh.cellNodes(c, v);
+      for (int i = 0; i < k; ++i)
+        if (stamp[v[i]] != uint32_t(q)) stamp[v[i]] = uint32_t(q), ++n;
+    }
+    r.perRank[q].nodes = n;
+  }
+}
+
+void ScaleModel::predictMemory(ModelResult& r, const MemoryModel& memory, double refine) const {
+  const double k = std::max(1.0, refine), k3 = std::cbrt(k);
+  RenderOptions o;
+  o.width = m_W, o.height = m_H;
+  const int P = r.ranks;
+  if (k > 1) r.meanBytesSent *= k3, r.maxBytesSent *= k3, r.meanMessages *= k3;
+  for (size_t q = 0; q < r.perRank.size(); ++q) {
+    ModelRank& m = r.perRank[q];
+    if (k > 1) {
+      // The refined mesh: k times the cells and nodes, k^(1/3) times the segments.
+      auto scale = [](uint64_t v, double f) { return uint64_t(std::llround(double(v) * f)); };
+      m.cells = scale(m.cells, k), m.nodes = scale(m.nodes, k);
+      m.segments = scale(m.segments, k3), m.mergedIn = scale(m.mergedIn, k3), m.sent = scale(m.sent, k3);
+      m.bytesSent = m.sent * sizeof(RaySegment);
+      m.messages = scale(m.messages, k3);
+    }
+    const auto st = memory.stages(double(m.cells), double(m.nodes),
+                                  double(estimateImageBytes(o, P, r.threads, q == 0)));
+    m.peakStage = int(std::max_element(st.begin(), st.end()) - st.begin());
+    m.peakBytes = uint64_t(st[size_t(m.peakStage)]);
+  }
 }
 
 }  // namespace tetvr
