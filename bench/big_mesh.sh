@@ -91,3 +91,43 @@ info = [line.split() for line in open(os.path.join(out, "info")) if line.strip()
 print(f"tetvr info on the tetvr-written file (read + tetrahedralize + report): "
       f"{statistics.median(float(a) for a, _ in info):.2f} s wall, peak {statistics.median(float(b) for _, b in info) / 1024:.0f} MiB")
 PY
+
+# Time to first image and memory per cell (issue 23, items 2 and 4): one
+# process renders the mesh, iso, 800x800 (--stats: read_s, setup_s and the
+# frame; the peak of each stage), against VTK's median read time above; the
+# cost per segment (frame seconds x threads / segments) at CELLS against the
+# wing at 0.5M cells; then bench/pvtu_memory.sh (P = 2, 4, 8 from pieces).
+# FIRST_IMAGE=0 skips this part, PIECES=0 the pieces.
+if [ "${FIRST_IMAGE:-1}" = 1 ]; then
+  small=${SMALL_MESH:-/tmp/tetvr_wing_5e5.vtu}
+  [ -s "$small" ] || "$build/tetvr" generate wing --cells 5e5 --out "$small" >/dev/null
+  "$build/tetvr" render "$mesh" --view iso --size 800x800 --no-table --out "$out/first.png" --stats "$out/first.json" 2>/dev/null
+  "$build/tetvr" render "$small" --view iso --size 800x800 --no-table --out "" --stats "$out/small.json" 2>/dev/null
+  python3 - "$out" <<'PY'
+import json, os, statistics, sys
+out = sys.argv[1]
+def load(name):
+    return json.load(open(os.path.join(out, name)))
+big, small = load("first.json"), load("small.json")
+vtk = os.path.join(out, "vtk_tetvr")
+vtk_read = statistics.median(float(dict(kv.split("=") for kv in l.split())["read_s"]) for l in open(vtk) if l.strip()) if os.path.exists(vtk) else None
+def frame(d):
+    f = d["frames"][0]
+    return f["time_s"], f["segments"], d["settings"]["threads"]
+ft, seg, thr = frame(big)
+first = big["read_s"] + big["setup_s"] + ft
+print(f"time to first image ({big['cells']} cells, iso 800x800, {thr} threads): {first:.2f} s = read {big['read_s']:.2f} "
+      f"+ set-up {big['setup_s']:.2f} + frame {ft:.2f}")
+print("  set-up parts: " + ", ".join(f"{k} {v:.2f}" for k, v in big["setup"].items() if k.endswith("_s")))
+if vtk_read:
+    print(f"  against VTK's read alone ({vtk_read:.2f} s): {first / vtk_read:.2f}x (target <= 2)")
+m = big["memory"]
+for st in ("read", "setup", "frame"):
+    print(f"  {st} peak {m[st + '_peak_bytes_max'] / 2**20:.0f} MiB ({m[st + '_bytes_per_cell_by_rank'][0]:.1f} bytes per cell)")
+print(f"  run peak: {m['peak_bytes_per_cell']:.1f} bytes per tetrahedron (target <= 80)")
+sft, sseg, sthr = frame(small)
+a, b = ft * thr / seg * 1e9, sft * sthr / sseg * 1e9
+print(f"cost per segment per thread: {a:.0f} ns at {big['cells']} cells, {b:.0f} ns at {small['cells']} cells: {a / b:.2f}x (target <= 1.2)")
+PY
+  [ "${PIECES:-1}" = 1 ] && bash bench/pvtu_memory.sh "$build"
+fi
