@@ -82,6 +82,35 @@ Camera orbit(const Camera& c, double angle) {
   return o;
 }
 
+// --depth-in and --color-in: the opaque layer of every frame (tetvr/surfaces.hpp).
+OpaqueLayer loadOpaqueLayer(const std::string& depthPath, const std::string& colorPath, int W, int H) {
+  std::vector<long> shape;
+  std::vector<float> d = readNpyFloats(depthPath, shape);
+  const std::string want = "(" + std::to_string(H) + ", " + std::to_string(W);
+  if (shape.size() != 2 || shape[0] != H || shape[1] != W)
+    throw InputError(depthPath + ": --depth-in must be float32 of shape " + want + ") for --size " + std::to_string(W) +
+                     "x" + std::to_string(H));
+  OpaqueLayer layer(W, H);
+  for (size_t p = 0; p < d.size(); ++p) {
+    if (!(d[p] >= 0))
+      throw InputError(depthPath + ": --depth-in value " + std::to_string(d[p]) + " at row " + std::to_string(p / size_t(W)) +
+                       ", column " + std::to_string(p % size_t(W)) + ": expected a distance >= 0, or inf for no surface");
+    layer.distance[p] = d[p];
+  }
+  if (!colorPath.empty()) {
+    layer.rgba = readNpyFloats(colorPath, shape);
+    if (shape.size() != 3 || shape[0] != H || shape[1] != W || shape[2] != 4)
+      throw InputError(colorPath + ": --color-in must be float32 of shape " + want + ", 4) for --size " +
+                       std::to_string(W) + "x" + std::to_string(H));
+    for (size_t i = 0; i < layer.rgba.size(); ++i)
+      if (!std::isfinite(layer.rgba[i]))
+        throw InputError(colorPath + ": --color-in value " + std::to_string(layer.rgba[i]) + " at row " +
+                         std::to_string(i / 4 / size_t(W)) + ", column " + std::to_string(i / 4 % size_t(W)) +
+                         ": expected finite premultiplied RGBA");
+  }
+  return layer;
+}
+
 }  // namespace
 
 void addRender(CLI::App& app) {
@@ -89,6 +118,8 @@ void addRender(CLI::App& app) {
   struct Opts {
     std::vector<std::string> meshes;
     std::string field, q, tf, camera, view = "iso", size = "512x512", out = "tetvr.png", raw, stats;
+    std::string depthIn, colorIn, depthOut;
+    double depthOutOpacity = 0.5;
     std::string interleave = "scanline", distribution = "auto", simd = "auto";
     double zoom = 1.0, early = 0.999999;
     bool parallel = false, mergePoints = false, splitCells = false, tfRescale = false, table = true, cellToPoint = false, legend = false;
@@ -120,6 +151,16 @@ void addRender(CLI::App& app) {
   cmd->add_flag("--legend", o->legend,
                 "Draw the colour legend on the PNG: the colour bar, the opacity curve, the field's name and range");
   cmd->add_option("--raw", o->raw, "NPY output: float32 (H, W, 4) premultiplied RGBA of the volume alone");
+  cmd->add_option("--depth-in", o->depthIn,
+                  "NPY float32 (H, W): distance along each pixel's ray (from the camera plane with --parallel) to an "
+                  "opaque surface, inf for none; the rays stop there (every frame)");
+  cmd->add_option("--color-in", o->colorIn,
+                  "NPY float32 (H, W, 4): premultiplied RGBA of the --depth-in surfaces (default: opaque black)");
+  cmd->add_option("--depth-out", o->depthOut,
+                  "NPY float32 (H, W) output: distance along each ray at which the opacity first reaches "
+                  "--depth-out-opacity, inf if never; frames get _NNN");
+  cmd->add_option("--depth-out-opacity", o->depthOutOpacity, "Opacity threshold of --depth-out, in (0, 1]")
+      ->capture_default_str();
   cmd->add_option("--stats", o->stats, "Stats JSON output");
   cmd->add_option("--regions", o->regions, "k-d tree regions")->capture_default_str();
   cmd->add_option("--interleave", o->interleave, "Image partition over ranks: scanline or pixel")->capture_default_str();
@@ -169,6 +210,9 @@ void addRender(CLI::App& app) {
       if (o->distribution != "auto" && o->distribution != "round-robin" && o->distribution != "as-read")
         throw InputError("--distribution '" + o->distribution + "': expected auto, round-robin or as-read");
       if (o->orbit < 0) throw InputError("--orbit must not be negative");
+      if (!o->colorIn.empty() && o->depthIn.empty()) throw InputError("--color-in needs --depth-in");
+      if (!(o->depthOutOpacity > 0 && o->depthOutOpacity <= 1))
+        throw InputError("--depth-out-opacity " + std::to_string(o->depthOutOpacity) + ": expected in (0, 1]");
       views = splitList(o->view);
       if (o->camera.empty()) {
         if (views.empty()) throw InputError("--view '" + o->view + "': no view given");
@@ -193,6 +237,8 @@ void addRender(CLI::App& app) {
         in.insert(in.end(), qs.begin(), qs.end());
         if (!o->tf.empty()) in.push_back(o->tf);
         if (!o->camera.empty()) in.push_back(o->camera);
+        if (!o->depthIn.empty()) in.push_back(o->depthIn);
+        if (!o->colorIn.empty()) in.push_back(o->colorIn);
         guard = std::make_unique<OutputGuard>(in);
         const double frames = double(steps.size()) * double(fields.size()) *
                               double(o->orbit > 0 ? size_t(o->orbit) : o->camera.empty() ? views.size() : 1);
@@ -202,6 +248,7 @@ void addRender(CLI::App& app) {
         for (int f = 0; f < std::min(n, 100000); ++f) {
           guard->check("--out", frameName(o->out, f, n), f == 0);
           guard->check("--raw", frameName(o->raw, f, n), f == 0);
+          guard->check("--depth-out", frameName(o->depthOut, f, n), f == 0);
         }
         guard->check("--stats", o->stats);
       }
@@ -237,9 +284,14 @@ void addRender(CLI::App& app) {
 
     Camera base;
     TransferFunction userTf;
+    // What every frame composites with its volume: rank 0 reads the layer,
+    // the renderer shares it (tetvr/surfaces.hpp).
+    FrameGeometry geometry;
+    geometry.depthOutOpacity = o->depthOut.empty() ? 0.0 : o->depthOutOpacity;
     rootOrFail(world, [&] {
       if (!o->tf.empty()) userTf = loadTransferFunction(o->tf);
       if (!o->camera.empty()) base = loadCamera(o->camera);
+      if (!o->depthIn.empty()) geometry.opaque = loadOpaqueLayer(o->depthIn, o->colorIn, ropt.width, ropt.height);
     });
     // Every rank needs the same TF and cameras: rank 0 parsed them; share as JSON.
     if (!o->tf.empty()) userTf = parseTransferFunction(world.broadcastString(root ? userTf.toJson().dump() : "", 0), "transfer function");
@@ -305,13 +357,14 @@ void addRender(CLI::App& app) {
           const Camera cam = cameraAt(c);
           FrameStats st;
           if (frame == 1) failAt("frame", world);
-          Image img = renderer->render(cam, tf, &st);
+          Image img = renderer->render(cam, tf, geometry, &st);
           rec.addFrame(world, st, {{"camera", cam.toJson()}, {"step", s}, {"field", renderer->field()}});
           // A write that fails on rank 0 ends every rank (none waits for the next frame).
           rootOrFail(world, [&] {
             if (frame >= 100000) {
               guard->check("--out", frameName(o->out, frame, nFrames), false);
               guard->check("--raw", frameName(o->raw, frame, nFrames), false);
+              guard->check("--depth-out", frameName(o->depthOut, frame, nFrames), false);
             }
             if (!o->out.empty()) {
               std::vector<unsigned char> rgb = compositeRgb8(img, tf.background);
@@ -320,6 +373,8 @@ void addRender(CLI::App& app) {
               writePngRgb(frameName(o->out, frame, nFrames), img.width, img.height, rgb);
             }
             if (!o->raw.empty()) writeNpy(frameName(o->raw, frame, nFrames), img);
+            if (!o->depthOut.empty())
+              writeNpyFloats(frameName(o->depthOut, frame, nFrames), img.depth, {img.height, img.width});
           });
           if (root) {
             // A blank frame is almost never what was meant: say why it may be.

@@ -9,6 +9,10 @@ namespace tetvr {
 struct Image {
   int width = 0, height = 0;
   std::vector<float> rgba;  // height * width * 4
+  // height * width, only for a frame with FrameGeometry::depthOutOpacity > 0
+  // (else empty): the distance along each pixel's ray (tetvr/surfaces.hpp)
+  // at which its accumulated opacity first reaches that value, +inf if never.
+  std::vector<float> depth;
   Image() = default;
   Image(int w, int h) : width(w), height(h), rgba(size_t(w) * size_t(h) * 4, 0.0f) {}
   float* pixel(int x, int y) { return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4]; }
@@ -30,6 +34,10 @@ void writePngRgb(const std::string& path, int width, int height, const std::vect
 // NPY float32, shape (H, W, 4): the premultiplied RGBA of the volume alone.
 void writeNpy(const std::string& path, const Image& img);
 Image readNpy(const std::string& path);
+// Any little-endian float32 NPY of 1 to 3 axes (C order): its values and
+// shape (InputError naming the file otherwise); and one written so.
+std::vector<float> readNpyFloats(const std::string& path, std::vector<long>& shape);
+void writeNpyFloats(const std::string& path, const std::vector<float>& data, const std::vector<long>& shape);
 
 struct ImageDiff {
   double maxAbs = 0, meanAbs = 0, psnr = 0, rmse = 0;

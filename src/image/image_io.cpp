@@ -52,12 +52,18 @@ void writePng(const std::string& path, const Image& img, const std::array<double
 }
 
 void writeNpy(const std::string& path, const Image& img) {
+  writeNpyFloats(path, img.rgba, {img.height, img.width, 4});
+}
+
+void writeNpyFloats(const std::string& path, const std::vector<float>& data, const std::vector<long>& shape) {
   io::writeAtomically(path, [&](const std::string& target) {
   errno = 0;
   std::ofstream out(target, std::ios::binary);
   if (!out) throw IoError(path + ": cannot write NPY" + reason());
-  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(img.height) + ", " +
-                       std::to_string(img.width) + ", 4), }";
+  std::string dims;
+  for (long d : shape) dims += std::to_string(d) + ", ";
+  dims.resize(dims.size() - (shape.size() > 1 ? 2 : 1));  // "(H, W)", "(H, W, 4)"; one axis keeps its comma: "(N,)"
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + dims + "), }";
   size_t total = 10 + header.size() + 1;
   header.append((64 - total % 64) % 64, ' ');
   header.push_back('\n');
@@ -65,7 +71,7 @@ void writeNpy(const std::string& path, const Image& img) {
   out.write("\x93NUMPY\x01\x00", 8);
   out.write(reinterpret_cast<const char*>(&hl), 2);
   out << header;
-  out.write(reinterpret_cast<const char*>(img.rgba.data()), std::streamsize(img.rgba.size() * 4));
+  out.write(reinterpret_cast<const char*>(data.data()), std::streamsize(data.size() * 4));
   out.flush();
   out.close();
   if (!out) throw IoError(path + ": NPY write failed" + reason());
@@ -73,6 +79,15 @@ void writeNpy(const std::string& path, const Image& img) {
 }
 
 Image readNpy(const std::string& path) {
+  std::vector<long> dims;
+  std::vector<float> v = readNpyFloats(path, dims);
+  if (dims.size() != 3 || dims[2] != 4) throw InputError(path + ": NPY shape must be (H, W, 4)");
+  Image img{int(dims[1]), int(dims[0])};
+  img.rgba = std::move(v);
+  return img;
+}
+
+std::vector<float> readNpyFloats(const std::string& path, std::vector<long>& dims) {
   io::InputFile in(path, "NPY file");  // a regular file only (io/input_file.hpp)
   // Every size in the header is checked against the bytes the file holds
   // before anything is allocated.
@@ -102,7 +117,7 @@ Image readNpy(const std::string& path) {
   auto sp = header.find("'shape':");
   auto lp = header.find('(', sp), rp = header.find(')', sp);
   if (sp == std::string::npos || lp == std::string::npos || rp == std::string::npos) throw InputError(path + ": NPY has no shape");
-  std::vector<long> dims;
+  dims.clear();
   std::string s = header.substr(lp + 1, rp - lp - 1);
   for (size_t p = 0; p < s.size();) {
     while (p < s.size() && !std::isdigit((unsigned char)s[p])) ++p;
@@ -113,15 +128,21 @@ Image readNpy(const std::string& path) {
     dims.push_back(std::stol(s.substr(p, q - p)));
     p = q;
   }
-  if (dims.size() != 3 || dims[2] != 4 || dims[0] <= 0 || dims[1] <= 0 || dims[0] > 65536 || dims[1] > 65536)
-    throw InputError(path + ": NPY shape must be (H, W, 4)");
-  const uint64_t bytes = uint64_t(dims[0]) * uint64_t(dims[1]) * 16;
+  std::string shape;
+  uint64_t count = 1;
+  for (long d : dims) {
+    if (d <= 0 || d > 65536) throw InputError(path + ": NPY shape (" + s + "): each axis must be 1 to 65536");
+    count *= uint64_t(d);
+    shape += (shape.empty() ? "" : ", ") + std::to_string(d);
+  }
+  if (dims.empty() || dims.size() > 3) throw InputError(path + ": NPY shape (" + s + "): expected 1 to 3 axes");
+  const uint64_t bytes = count * 4;
   if (bytes > fileSize - std::min(fileSize, at))
-    throw InputError(path + ": NPY shape (" + std::to_string(dims[0]) + ", " + std::to_string(dims[1]) +
-                     ", 4) needs " + std::to_string(bytes) + " bytes, the file holds " + std::to_string(fileSize - std::min(fileSize, at)));
-  Image img{int(dims[1]), int(dims[0])};
-  in.readAt(at, img.rgba.data(), img.rgba.size() * 4);
-  return img;
+    throw InputError(path + ": NPY shape (" + shape + ") needs " + std::to_string(bytes) + " bytes, the file holds " +
+                     std::to_string(fileSize - std::min(fileSize, at)));
+  std::vector<float> v(count);
+  in.readAt(at, v.data(), bytes);
+  return v;
 }
 
 ImageDiff diffImages(const Image& a, const Image& b, double threshold) {

@@ -8,7 +8,7 @@ namespace tetvr::render {
 
 using stats::Component;
 
-Frame::Frame(RendererState& r, const Camera& camera, const TransferFunction& tf)
+Frame::Frame(RendererState& r, const Camera& camera, const TransferFunction& tf, const FrameGeometry& geometry)
     : m_r(r),
       m_W(r.options.width),
       m_H(r.options.height),
@@ -16,6 +16,7 @@ Frame::Frame(RendererState& r, const Camera& camera, const TransferFunction& tf)
       m_me(r.t->rank()),
       m_view(camera, m_W, m_H, r.bounds),
       m_pre(tf),
+      m_input(geometry),
       m_spans(spanContext(m_view, m_pre)),
       m_part(m_W, m_H, m_P, m_me, r.options.interleave) {}
 
@@ -28,6 +29,9 @@ Image Frame::run(FrameStats& st) {
   m_work.assign(size_t(T), Work{});
   stats::Timeline head;
   head.start(Component::Init);
+  // The surfaces of every rank, the same on each (collective).
+  m_geom = preparePixelGeometry(m_input, m_view, *m_r.t);
+  m_spans.geom = m_geom.active() ? &m_geom : nullptr;
   m_r.proj.resize(m_r.mesh.nodes.size());
   m_r.behind.resize(m_r.mesh.nodes.size());
   m_r.pool->run([this](int t) { project(t); });
@@ -38,6 +42,7 @@ Image Frame::run(FrameStats& st) {
     else ++m_culledRegions;
   }
   m_r.local.resize(m_part.ownedCount() * 4);
+  if (m_geom.depthOutOpacity > 0) m_window.assign(m_part.ownedCount() * 4, 0.0f);
   if (T > 1) {
     m_r.bins.resize(size_t(T) * size_t(T));
     for (Lane& lane : m_r.lanes) prepareLane(lane);  // the bands
@@ -62,6 +67,7 @@ Image Frame::run(FrameStats& st) {
   tail.start(Component::SyncWait);  // gathering the image and the end-of-frame checks
   collect(st);
   Image img = gather(st);
+  if (m_geom.depthOutOpacity > 0) depthOut(img);
   const auto tailTimes = tail.finish();
 
   // The rank's components: the threads' mean, what the calling thread did
@@ -124,6 +130,14 @@ void Frame::bin(int thread) {
         ++w.binCulled;
         continue;
       }
+      if (fp.kind == Footprint::Box && m_spans.geom) {
+        uint32_t slot[8];
+        const int nv = m_r.mesh.cellNodes(c, slot);
+        if (behindSurfaces(fc, slot, nv, int(fp.x0), int(fp.x1), int(fp.y0), int(fp.y1))) {
+          ++w.binBehind;
+          continue;
+        }
+      }
       if (fp.kind == Footprint::Clipped) {  // every thread keeps its rows of it
         ++w.binClipped;
         for (size_t u = 0; u < T; ++u) out[u].push_back(c);
@@ -155,6 +169,7 @@ void Frame::scan(Lane& lane, Work& w) {
   stats::Timeline& tl = w.tl;
   SegmentStore& store = *lane.store;
   store.reset();
+  insertFragments(lane, w);
   OrderedMerge* merge = lane.merge.get();
   if (merge) merge->reset();
   comm::SegmentExchange* ex = lane.exchange.get();
@@ -297,12 +312,50 @@ void Frame::finish(Lane& lane, Work& w) {
   lane.merge->releaseAll();
 }
 
+// The fragments of this thread's pixels go into its store before any
+// segment, so that the merge orders every segment with them by depth: a
+// segment ending at a fragment's depth continues the fragment's run, one
+// starting there follows it (segments a fragment lies inside were split
+// there, see emitSurfacePixel). In one order (by pixel, then distance, see
+// pixel_geometry.cpp), so the image does not depend on the ranks.
+void Frame::insertFragments(Lane& lane, Work& w) {
+  if (m_geom.fragBegin.empty()) return;
+  const ImagePartition& part = *lane.part;
+  for (int y = lane.rows.next(0); y < m_H; y = lane.rows.next(y + 1))
+    for (uint32_t x = 0; x < uint32_t(m_W); ++x) {
+      const size_t p = size_t(y) * size_t(m_W) + x;
+      const uint32_t k0 = m_geom.fragBegin[p], k1 = m_geom.fragBegin[p + 1];
+      if (k0 == k1 || part.owner(x, uint32_t(y)) != m_me) continue;
+      for (uint32_t k = k0; k < k1; ++k) {
+        const float* c = &m_geom.fragRgba[size_t(k) * 4];
+        lane.store->insert(part.local(x, uint32_t(y)), m_geom.fragZ[k], m_geom.fragZ[k], c[0], c[1], c[2], c[3]);
+        ++w.fragments;
+      }
+    }
+}
+
 void Frame::composite(Lane& lane, Work& w) {
   w.tl.to(Component::Merge);  // the final front-to-back composite
   float* local = m_r.local.data();
   for (int y = lane.rows.next(0); y < m_H; y = lane.rows.next(y + 1)) {
     const uint32_t n = lane.part->rowCount(y), from = lane.part->rowBegin(y), to = m_part.rowBegin(y);
-    for (uint32_t i = 0; i < n; ++i) lane.store->composite(from + i, local + size_t(to + i) * 4);
+    if (m_geom.depthOutOpacity > 0) {
+      const float thr = float(m_geom.depthOutOpacity);
+      for (uint32_t i = 0; i < n; ++i) {
+        float* win = &m_window[size_t(to + i) * 4];
+        win[3] = lane.store->composite(from + i, local + size_t(to + i) * 4, thr, win[0], win[1], win[2]) ? 1.0f : 0.0f;
+      }
+    } else {
+      for (uint32_t i = 0; i < n; ++i) lane.store->composite(from + i, local + size_t(to + i) * 4);
+    }
+    if (!m_geom.cuts) continue;
+    // The opaque surface behind the volume: final = volume + (1 - volume.a) surface.
+    const float* row = m_geom.surface.data() + size_t(y) * size_t(m_W) * 4;
+    for (uint32_t i = 0; i < n; ++i) {
+      const float* s = row + size_t(lane.part->column(y, i)) * 4;
+      float* o = local + size_t(to + i) * 4;
+      overInto(o, s[0], s[1], s[2], s[3]);
+    }
   }
 }
 
@@ -314,10 +367,12 @@ void Frame::collect(FrameStats& st) {
   st.nativeCells = first.counters.nativeCells;
   st.culledCells = first.counters.culled;
   st.clippedCells = first.counters.clipped;
+  st.cellsBehindSurface = first.counters.cellsBehindSurface;
   if (m_work.size() > 1) {
-    st.cells = st.culledCells = st.clippedCells = st.nativeCells = 0;
+    st.cells = st.culledCells = st.clippedCells = st.nativeCells = st.cellsBehindSurface = 0;
     for (const Work& w : m_work)
-      st.cells += w.binned, st.culledCells += w.binCulled, st.clippedCells += w.binClipped, st.nativeCells += w.binNative;
+      st.cells += w.binned, st.culledCells += w.binCulled, st.clippedCells += w.binClipped, st.nativeCells += w.binNative,
+          st.cellsBehindSurface += w.binBehind;
   }
   st.culledRegions = m_culledRegions;
   uint64_t primary = 0;
@@ -329,12 +384,14 @@ void Frame::collect(FrameStats& st) {
     const auto& k = w.counters;
     st.segments += k.segments;
     st.nativeSegments += k.nativeSegments;
+    st.culledBehindSurface += k.behindSurface;
+    st.fragments += w.fragments;
     st.setups += k.setups;
     primary += k.primary;
     const auto& mc = lane.store->counters();
     st.merges += mc.merges;
     st.dropped += mc.dropped;
-    st.received += mc.received;
+    st.received += mc.received - w.fragments;  // (segments: the fragments were put in, not merged from cells)
     st.composited += lane.store->composited();
     st.peakRuns += std::max<uint64_t>(mc.peakRuns, w.peakHeld);
     if (lane.exchange) {

@@ -17,6 +17,7 @@
 #pragma once
 #include <vector>
 
+#include "render/pixel_geometry.hpp"
 #include "render/renderer_state.hpp"
 #include "render/scan_converter.hpp"
 #include "stats/timeline.hpp"
@@ -26,7 +27,8 @@ namespace tetvr::render {
 
 class Frame {
  public:
-  Frame(RendererState& r, const Camera& camera, const TransferFunction& tf);
+  // `geometry`: this rank's surfaces (tetvr/surfaces.hpp), read during run().
+  Frame(RendererState& r, const Camera& camera, const TransferFunction& tf, const FrameGeometry& geometry);
   // Runs every stage; the image on rank 0 (empty elsewhere).
   Image run(FrameStats& stats);
 
@@ -38,6 +40,8 @@ class Frame {
     std::array<double, stats::kComponents> times{};
     ScanCounters counters;
     uint64_t binned = 0, binCulled = 0, binClipped = 0, binNative = 0;  // the cells this thread binned
+    uint64_t binBehind = 0;  // of those, wholly behind the opaque surfaces
+    uint64_t fragments = 0;  // surface fragments put in this thread's store
     uint64_t peakHeld = 0;
   };
   void project(int thread);
@@ -46,6 +50,10 @@ class Frame {
   void scan(Lane& lane, Work& w);
   void finish(Lane& lane, Work& w);
   void composite(Lane& lane, Work& w);
+  void insertFragments(Lane& lane, Work& w);
+  // Depth out (render/frame_depth.cpp): a second scan finds each pixel's
+  // depth inside the segment where its opacity reaches the threshold.
+  void depthOut(Image& img);
   Image gather(FrameStats& st);
   void collect(FrameStats& st);
 
@@ -53,6 +61,11 @@ class Frame {
   const int m_W, m_H, m_P, m_me;
   view::ViewTransform m_view;
   transfer::PreIntegrator m_pre;
+  const FrameGeometry& m_input;
+  PixelGeometry m_geom;  // the frame's surfaces, every rank's (render/pixel_geometry.hpp)
+  // Depth out: per owned pixel the run in which the opacity reaches the
+  // threshold (entry, exit, opacity in front) and whether there is one.
+  std::vector<float> m_window;
   SpanContext m_spans;
   ImagePartition m_part;  // this rank's pixels (all rows)
   std::vector<int> m_order;

@@ -28,6 +28,10 @@ class ImagePartition {
     return m_rowBase[y] + (x - m_rowFirst[y]) / uint32_t(m_P);
   }
   size_t ownedCount() const { return m_owned; }
+  // The column of the i-th owned pixel of row y (any rank's own rows).
+  uint32_t column(int y, uint32_t i) const {
+    return m_mode == Interleave::Scanline ? i : m_rowFirst[size_t(y)] + i * uint32_t(m_P);
+  }
   // The local indices of row y's owned pixels: [rowBegin(y), rowBegin(y) + rowCount(y)).
   uint32_t rowBegin(int y) const { return m_rowBase[size_t(y)]; }
   uint32_t rowCount(int y) const { return m_rowCount[size_t(y)]; }

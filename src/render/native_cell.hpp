@@ -60,6 +60,13 @@ struct NativeField {
 void integrateNative(const transfer::PreIntegrator& pre, const NativeField& cell, const NativeSegment& s, double A,
                      double B, bool parallel, double rayLength, float rgba[4]);
 
+// Segment `s` (merge depths keyIn, keyOut) of pixel (px, py) under the
+// frame's surfaces: dropped behind the opaque one, cut at it and split at the
+// fragments inside (render/native_surface.cpp).
+void emitNativeSurface(const FrameContext& f, const NativeField& cell, const NativeSegment& s, double keyIn,
+                       double keyOut, int px, int py, double A, double B, double ray, std::vector<RaySegment>& out,
+                       ScanCounters& counters);
+
 // Any cell of `mesh` for the pixels of `rows`: a tetrahedron through the span
 // kernels (scanConvertCell), a native cell through scanConvertNative.
 template <class Sink>
@@ -72,7 +79,17 @@ inline void scanConvertMeshCell(const FrameContext& f, const TetMesh& mesh, uint
     return;
   }
   uint32_t slot[8];
-  mesh.cellNodes(c, slot);
+  const int nv = mesh.cellNodes(c, slot);
+  if (f.spans->geom && f.spans->geom->cuts) {  // wholly behind the opaque surfaces: not set up
+    const Footprint fp = nativeFootprint(f, slot);
+    if (fp.kind == Footprint::Box && rows.all() &&
+        behindSurfaces(f, slot, nv, int(fp.x0), int(fp.x1), int(fp.y0), int(fp.y1))) {
+      ++counters.cells;
+      ++counters.nativeCells;
+      ++counters.cellsBehindSurface;
+      return;
+    }
+  }
   scratch.clear();
   const uint64_t before = counters.segments;
   scanConvertNative(f, slot, mesh.cellTypes[c], constant, rows, scratch, counters);

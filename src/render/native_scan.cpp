@@ -381,6 +381,10 @@ void emitCrossings(const FrameContext& f, const Cell& c, Crossing* x, int n, int
     s.dIn = x[i].d, s.dOut = x[i + 1].d;
     std::copy(x[i].r, x[i].r + 3, s.rIn);
     std::copy(x[i + 1].r, x[i + 1].r + 3, s.rOut);
+    if (f.spans->geom && !f.spans->geom->plain(size_t(py) * size_t(f.view->width()) + size_t(px), x[i + 1].key)) {
+      emitNativeSurface(f, c.field, s, x[i].key, x[i + 1].key, px, py, A, B, ray, out, counters);  // (native_surface.cpp)
+      continue;
+    }
     float rgba[4];
     integrateNative(*f.pre, c.field, s, A, B, parallel, ray, rgba);
     out.push_back({packPixel(uint32_t(px), uint32_t(py)), zin, zout, rgba[0], rgba[1], rgba[2], rgba[3]});

@@ -282,8 +282,13 @@ void Renderer::setImageSize(int width, int height) {
 }
 
 Image Renderer::render(const Camera& camera, const TransferFunction& tf, FrameStats* stats) {
+  return render(camera, tf, FrameGeometry{}, stats);
+}
+
+Image Renderer::render(const Camera& camera, const TransferFunction& tf, const FrameGeometry& geometry,
+                       FrameStats* stats) {
   FrameStats st;
-  render::Frame frame(*m_impl, camera, tf);
+  render::Frame frame(*m_impl, camera, tf, geometry);
   Image img = frame.run(st);
   if (stats) *stats = std::move(st);
   return img;

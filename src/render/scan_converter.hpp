@@ -34,9 +34,12 @@ struct FrameContext {
 };
 
 // What every span of a frame shares, from its view and TF.
-inline SpanContext spanContext(const view::ViewTransform& v, const transfer::PreIntegrator& pre) {
+// `geom`: the frame's surfaces, or null.
+inline SpanContext spanContext(const view::ViewTransform& v, const transfer::PreIntegrator& pre,
+                               const PixelGeometry* geom = nullptr) {
   SpanContext c;
   c.parallel = v.parallel(), c.cu = v.centreU(), c.invK = v.invScale(), c.pre = &pre, c.tables = pre.tables();
+  c.geom = geom && geom->active() ? geom : nullptr;
   return c;
 }
 
@@ -49,6 +52,8 @@ struct ScanCounters {
   uint64_t primary = 0;    // of those, cells whose first row lies in these rows' bands
   uint64_t skipped = 0;    // cells on the image that touch none of these rows
   uint64_t nativeCells = 0, nativeSegments = 0;  // of the above, hexahedra, voxels, wedges and pyramids
+  uint64_t behindSurface = 0;       // segments dropped wholly behind their pixel's opaque surface
+  uint64_t cellsBehindSurface = 0;  // cells dropped wholly behind the opaque surfaces of their pixels
 };
 
 // `constant`: the cell's value for cell data (the scalar is then constant
@@ -56,18 +61,79 @@ struct ScanCounters {
 void scanConvertClipped(const FrameContext& f, const uint32_t id[4], int sigma, const float* constant,
                         std::vector<RaySegment>& out);
 
+// Pixel x of row y whose segment between faces q a surface cuts or splits
+// (SpanSegments::special): its entry and exit as the span kernel computes
+// them (the same expressions, so its depths meet its neighbours' bit for
+// bit), the ray stopped at the opaque surface, and the part in front split
+// at every fragment strictly inside it; each piece is integrated exactly, as
+// any segment (the scalar is linear in depth along the ray), and goes to the
+// sink front to back. Fragments at a face need no split: the merge orders
+// them by depth (render/frame.cpp inserts them first).
+template <class Sink>
+void emitSurfacePixel(const FrameContext& f, const SpanFaces& q, double rayB2, int piece, int x, Sink& sink,
+                      ScanCounters& counters) {
+  const SpanContext& c = *f.spans;
+  const PixelGeometry& g = *c.geom;
+  const double rf = double(int64_t(x) * (int64_t(1) << view::kFixedShift) - q.fX0);
+  const double rb = double(int64_t(x) * (int64_t(1) << view::kFixedShift) - q.bX0);
+  const double hF = q.fh + q.fgx * rf, hsF = q.fs + q.fsx * rf, hB = q.bh + q.bgx * rb, hsB = q.bs + q.bsx * rb;
+  double dF = hF, sF = hsF, dB = hB, sB = hsB, ray = 1.0;
+  if (!c.parallel) {
+    dF = 1.0 / hF, sF = hsF * dF, dB = 1.0 / hB, sB = hsB * dB;
+    const double a = (double(x) - c.cu) * c.invK;
+    ray = __builtin_sqrt((1.0 + a * a) + rayB2);
+  }
+  const size_t p = size_t(q.y) * size_t(g.width) + size_t(x);
+  auto sAt = [&](double d) { return sF + (sB - sF) * ((d - dF) / (dB - dF)); };
+  double end = dB, sEnd = sB;
+  if (g.cuts && dB > g.cut[p]) {
+    if (dF >= g.cut[p]) {
+      ++counters.behindSurface;
+      return;
+    }
+    end = g.cut[p], sEnd = sAt(end);
+  }
+  const float zEnd = float(end);
+  auto emit = [&](double d0, double s0, float z0, double d1, double s1, float z1) {
+    const double L = (d1 - d0) * ray;
+    float rgba[4];
+    if (piece >= 0) c.pre->integrateInAny(piece, s0, s1, L > 0 ? L : 0.0, rgba);
+    else c.pre->integrateAny(s0, s1, L > 0 ? L : 0.0, rgba);
+    if constexpr (requires { sink.probe(0u, 0u, 0.0f, 0.0f, rgba, 0.0, 0.0, 0.0, 0.0, 0.0, 0); })
+      sink.probe(uint32_t(x), uint32_t(q.y), z0, z1, rgba, d0, d1, s0, s1, ray, piece);  // depth out's second pass
+    else
+      sink(uint32_t(x), uint32_t(q.y), z0, z1, rgba);
+    ++counters.segments;
+  };
+  double d0 = dF, s0 = sF;
+  float z0 = float(dF);
+  if (!g.fragBegin.empty())
+    for (uint32_t k = g.fragBegin[p]; k < g.fragBegin[p + 1]; ++k) {
+      const float z = g.fragZ[k];
+      if (!(z > z0 && z < zEnd)) continue;  // at a face, or outside: no split
+      const double d = g.fragDepth[k], s = sAt(d);
+      emit(d0, s0, z0, d, s, z);
+      d0 = d, s0 = s, z0 = z;
+    }
+  if (z0 < zEnd) emit(d0, s0, z0, end, sEnd, zEnd);
+}
+
 // The segments of pixels [xa, xb) of row y between faces F and B, through
 // the span kernel, to sink(x, y, zin, zout, rgba).
 template <class Sink>
 inline void emitSpan(const FrameContext& f, const FacePlane& F, const FacePlane& B, int y, int xa, int xb, int piece,
                      Sink& sink, ScanCounters& counters) {
-  const SpanFaces q{F.rowH(y), F.rowHs(y), F.hgx, F.sgx, F.X0, B.rowH(y), B.rowHs(y), B.hgx, B.sgx, B.X0};
+  const SpanFaces q{F.rowH(y), F.rowHs(y), F.hgx, F.sgx, F.X0, B.rowH(y), B.rowHs(y), B.hgx, B.sgx, B.X0, y};
   const double b = f.view->rayB(double(y)), rayB2 = b * b;
   SpanSegments out;
   for (int x = xa; x < xb; x += SpanSegments::kMax) {
     f.span(*f.spans, q, rayB2, piece, x, std::min(xb, x + SpanSegments::kMax), out);
     for (int i = 0; i < out.n; ++i) sink(uint32_t(out.x[i]), uint32_t(y), out.zin[i], out.zout[i], out.rgba[i]);
     counters.segments += uint64_t(out.n);
+    if (f.spans->geom) {
+      counters.behindSurface += uint64_t(out.culled);
+      for (int i = 0; i < out.nSpecial; ++i) emitSurfacePixel(f, q, rayB2, piece, out.special[i], sink, counters);
+    }
   }
 }
 
@@ -77,12 +143,16 @@ template <class Sink>
 inline void emitPixelValues(const FrameContext& f, int x, int y, double hF, double hsF, double hB, double hsB,
                             int piece, Sink& sink, ScanCounters& counters) {
   const int64_t X = int64_t(x) * (int64_t(1) << view::kFixedShift);
-  const SpanFaces q{hF, hsF, 0.0, 0.0, X, hB, hsB, 0.0, 0.0, X};
+  const SpanFaces q{hF, hsF, 0.0, 0.0, X, hB, hsB, 0.0, 0.0, X, y};
   const double b = f.view->rayB(double(y));
   SpanSegments out;
   f.span(*f.spans, q, b * b, piece, x, x + 1, out);
   for (int i = 0; i < out.n; ++i) sink(uint32_t(out.x[i]), uint32_t(y), out.zin[i], out.zout[i], out.rgba[i]);
   counters.segments += uint64_t(out.n);
+  if (f.spans->geom) {
+    counters.behindSurface += uint64_t(out.culled);
+    for (int i = 0; i < out.nSpecial; ++i) emitSurfacePixel(f, q, b * b, piece, out.special[i], sink, counters);
+  }
 }
 
 template <class Int, class Sink>
@@ -226,6 +296,24 @@ inline Footprint footprint(const FrameContext& f, const uint32_t v[4]) {
   return b;
 }
 
+// True if the cell of nodes v[0 .. n) lies wholly behind the opaque surfaces
+// of its pixel box [x0, x1] x [y0, y1]: its nearest node is farther than the
+// farthest cut of the box's tiles (with a margin far above the rounding of
+// the depths interpolated at its pixels, so no segment it would make could
+// lie in front). The cell covers those pixels with nodes' convex
+// combinations, native cells too.
+inline bool behindSurfaces(const FrameContext& f, const uint32_t* v, int n, int x0, int x1, int y0, int y1) {
+  const PixelGeometry* g = f.spans->geom;
+  if (!g || !g->cuts) return false;
+  double h = f.proj[v[0]].h;
+  const bool parallel = f.view->parallel();
+  for (int i = 1; i < n; ++i) h = parallel ? std::min(h, f.proj[v[i]].h) : std::max(h, f.proj[v[i]].h);
+  const double nearest = parallel ? h : 1.0 / h;
+  const double far = g->farthestCut(x0, x1, y0, y1);
+  if (std::isinf(far)) return far < 0;
+  return nearest > far + 1e-9 * std::fabs(far) + 1e-300;
+}
+
 // Scan-converts one cell into segments passed to sink(x, y, zin, zout, rgba),
 // for the pixels of `rows` only. `constant`: the cell's value (cell data), or
 // null (point data).
@@ -262,6 +350,10 @@ void scanConvertCell(const FrameContext& f, const Cell& cell, const float* const
   const int x0 = int(fp.x0), x1 = int(fp.x1), y0 = int(fp.y0), y1 = int(fp.y1);
   if (rows.next(y0) > y1) {
     ++counters.skipped;
+    return;
+  }
+  if (behindSurfaces(f, v, 4, x0, x1, y0, y1)) {
+    ++counters.cellsBehindSurface;
     return;
   }
   ++counters.setups;

@@ -60,6 +60,22 @@ void SegmentStore::cut(Head& h, Block k, int target) {
   }
 }
 
+bool SegmentStore::composite(uint32_t local, float out[4], float threshold, float& zin, float& zout, float& front) {
+  composite(local, out);  // (sorts the runs)
+  const Head& h = m_heads[local];
+  Block k = block(h);
+  float A = 0;
+  for (int i = 0; i < h.count; ++i) {
+    const float next = A + (1.0f - A) * k.rgba[4 * i + 3];
+    if (next >= threshold) {
+      zin = k.zin[i], zout = k.zout[i], front = A;
+      return true;
+    }
+    A = next;
+  }
+  return false;
+}
+
 void SegmentStore::composite(uint32_t local, float out[4]) {
   const Head& h = m_heads[local];
   Block k = block(h);

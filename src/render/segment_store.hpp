@@ -43,6 +43,10 @@ class alignas(64) SegmentStore {
   [[gnu::always_inline]] inline void insert(uint32_t local, float zin, float zout, float r, float g, float b, float a);
   // Composites pixel `local` front to back into premultiplied RGBA (sorts its runs).
   void composite(uint32_t local, float out[4]);
+  // composite(), the same bits, also finding the run in which the opacity
+  // first reaches `threshold`: its depths and the opacity in front of it
+  // (false, nothing set, if it never does).
+  bool composite(uint32_t local, float out[4], float threshold, float& zin, float& zout, float& front);
   size_t runCount(uint32_t local) const { return m_heads[local].count; }
   const MergeCounters& counters() const { return m_counters; }
   // Segments whose runs are still held when compositing.

@@ -51,6 +51,13 @@ inline bool emitLanes(const SpanContext& c, const SpanFaces& q, double rayB2, in
     if (zin[l] == zout[l]) return false;  // no length: no segment there
   const T L = (dB - dF) * ray;
   if ((L > T(0.0)).bits() != all) return false;
+  if (c.geom) {  // a surface cuts or splits one of these pixels: one at a time
+    double b[W];
+    dB.store(b);
+    const size_t row = size_t(q.y) * size_t(c.geom->width) + size_t(x);
+    for (int l = 0; l < W; ++l)
+      if (!c.geom->plain(row + size_t(l), b[l])) return false;
+  }
   // The interval's coefficients: one for all lanes, or each lane's own.
   const transfer::PreIntegrator::Interval* iv[W];
   if (piece >= 0) {
@@ -107,6 +114,14 @@ inline void emitPixel(const SpanContext& c, const SpanFaces& q, double rayB2, in
   }
   const float zin = float(dF), zout = float(dB);
   if (zin == zout) return;
+  if (c.geom) {
+    const size_t p = size_t(q.y) * size_t(c.geom->width) + size_t(x);
+    if (!c.geom->plain(p, dB)) {
+      if (c.geom->cuts && dF >= c.geom->cut[p]) ++out.culled;  // wholly behind: never integrated
+      else out.special[out.nSpecial++] = x;                     // cut or split: scan_converter.hpp
+      return;
+    }
+  }
   const double L = (dB - dF) * ray;
   const int n = out.n;
   if (piece >= 0)
@@ -133,7 +148,7 @@ inline void emitRun(const SpanContext& c, const SpanFaces& q, double rayB2, int 
 template <int W>
 inline void emitSpan(const SpanContext& c, const SpanFaces& q, double rayB2, int piece, int x, int xEnd,
                      SpanSegments& out) {
-  out.n = 0;
+  out.n = 0, out.culled = 0, out.nSpecial = 0;
   emitRun<W>(c, q, rayB2, piece, x, xEnd, out);  // (W = 1: pixel by pixel)
 }
 

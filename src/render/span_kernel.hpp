@@ -6,6 +6,7 @@
 #pragma once
 #include <cstdint>
 
+#include "render/pixel_geometry.hpp"
 #include "tetvr/renderer.hpp"
 #include "transfer/preintegrator.hpp"
 
@@ -13,12 +14,13 @@ namespace tetvr::render {
 
 // The two faces of a span, linear along the row: the front face's h and hs
 // are fh + fgx dx and fs + fsx dx, with dx = x 2^16 - fX0 (fixed point), and
-// the same for the back face (see FacePlane).
+// the same for the back face (see FacePlane); y: the span's row.
 struct SpanFaces {
   double fh, fs, fgx, fsx;
   int64_t fX0;
   double bh, bs, bgx, bsx;
   int64_t bX0;
+  int y;
 };
 
 // What every span of a frame shares.
@@ -27,6 +29,10 @@ struct SpanContext {
   double cu = 0, invK = 0;  // a pixel's ray direction: a = (x - cu) invK (see ViewTransform)
   const transfer::PreIntegrator* pre = nullptr;
   transfer::PreIntegrator::Tables tables;
+  // The frame's surfaces (null: none): a pixel whose segment they cut or
+  // split is left to the caller (SpanSegments::special), one wholly behind
+  // its surface is dropped before it is integrated (SpanSegments::culled).
+  const PixelGeometry* geom = nullptr;
 };
 
 // A span's segments, in pixel order (pixels whose segment has no length are left out).
@@ -36,6 +42,9 @@ struct SpanSegments {
   int x[kMax];
   float zin[kMax], zout[kMax];
   float rgba[kMax][4];
+  int culled = 0;       // pixels whose segment lies behind their opaque surface
+  int nSpecial = 0;     // pixels whose segment a surface cuts or splits: special[0 .. nSpecial)
+  int special[kMax];
 };
 
 // Pixels [x, xEnd) (at most kMax) of a row whose squared ray slope across

@@ -23,7 +23,10 @@ const Field kCounters[] = {{"cells_projected", &FrameStats::cells},     {"cells_
                            {"blocked_sends", &FrameStats::blockedSends},  {"peak_unmerged_runs", &FrameStats::peakRuns},
                            {"peak_memory_bytes", &FrameStats::peakMemoryBytes},
                            {"native_cells_projected", &FrameStats::nativeCells},
-                           {"native_segments_generated", &FrameStats::nativeSegments}};
+                           {"native_segments_generated", &FrameStats::nativeSegments},
+                           {"segments_behind_surface", &FrameStats::culledBehindSurface},
+                           {"cells_behind_surface", &FrameStats::cellsBehindSurface},
+                           {"surface_fragments", &FrameStats::fragments}};
 constexpr int kNumCounters = int(sizeof(kCounters) / sizeof(kCounters[0]));
 static_assert(kNumCounters + 11 + 1 <= kPackedFrameStats, "packing space");
 }  // namespace

@@ -8,7 +8,7 @@ namespace tetvr::stats {
 // The fixed part, then the threads: set-ups, duplicated set-ups, imbalance,
 // and per thread scan, merge and busy seconds, set-ups and segments (every
 // rank has the same number of threads, so every rank packs as many values).
-constexpr int kPackedFrameStats = 11 + 20;
+constexpr int kPackedFrameStats = 11 + 24;
 constexpr int kPackedPerThread = 5;
 size_t packedFrameStatsSize(size_t threads);
 void packFrameStats(const FrameStats& s, double* out);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <thread>
 #include <vector>
 
@@ -55,6 +56,15 @@ void integrateSegment(const TransferFunction& tf, double s0, double s1, double L
 }
 
 Image referenceRender(const TetMesh& m, const Camera& cam, const TransferFunction& tf, int W, int H) {
+  return referenceRender(m, cam, tf, W, H, ReferenceSurfaces{});
+}
+
+Image referenceRender(const TetMesh& m, const Camera& cam, const TransferFunction& tf, int W, int H,
+                      const ReferenceSurfaces& sf, std::vector<double>* depthOut) {
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<std::vector<ReferenceSurfaces::Fragment>> frags(size_t(W) * size_t(H));
+  for (const auto& fr : sf.fragments) frags[size_t(fr.y) * size_t(W) + size_t(fr.x)].push_back(fr);
+  if (depthOut) depthOut->assign(size_t(W) * size_t(H), inf);
   struct Tet {
     Vec3 n[4];
     double c[4];
@@ -141,8 +151,82 @@ Image referenceRender(const TetMesh& m, const Camera& cam, const TransferFunctio
           segs.push_back({t0, t1, sAt(t0), sAt(t1)});
         }
         std::sort(segs.begin(), segs.end(), [](const Seg& a, const Seg& b) { return a.t0 < b.t0; });
+        const size_t pix = size_t(y) * size_t(W) + size_t(x);
+        const double stop = sf.stop.empty() ? inf : sf.stop[pix];
+        // The pieces front to back: segments stopped at `stop` and split at
+        // every fragment in front of it; a fragment is a piece of no length
+        // (t0 == t1), before a segment that starts where it lies.
+        std::vector<double> at;
+        for (const auto& fr : frags[pix])
+          if (fr.distance < stop) at.push_back(fr.distance);
+        std::vector<Seg> pieces;
+        for (const Seg& sg : segs) {
+          const double t1 = std::min(sg.t1, stop);
+          if (!(t1 > sg.t0)) continue;
+          auto sAt = [&](double tp) {
+            return tp == sg.t0 ? sg.s0 : tp == sg.t1 ? sg.s1 : sg.s0 + (sg.s1 - sg.s0) * (tp - sg.t0) / (sg.t1 - sg.t0);
+          };
+          std::vector<double> cut = {sg.t0};
+          for (double t : at)
+            if (t > sg.t0 && t < t1) cut.push_back(t);
+          std::sort(cut.begin(), cut.end());
+          cut.push_back(t1);
+          for (size_t k = 0; k + 1 < cut.size(); ++k) pieces.push_back({cut[k], cut[k + 1], sAt(cut[k]), sAt(cut[k + 1])});
+        }
+        struct Item {
+          double t0, t1;
+          const Seg* seg;
+          const ReferenceSurfaces::Fragment* frag;
+        };
+        std::vector<Item> items;
+        for (const Seg& pc : pieces) items.push_back({pc.t0, pc.t1, &pc, nullptr});
+        for (const auto& fr : frags[pix])
+          if (fr.distance < stop) items.push_back({fr.distance, fr.distance, nullptr, &fr});
+        std::sort(items.begin(), items.end(), [](const Item& a, const Item& b) {
+          if (a.t0 != b.t0) return a.t0 < b.t0;
+          if (a.t1 != b.t1) return a.t1 < b.t1;  // (a fragment before a piece starting at its distance)
+          return a.frag && b.frag ? a.frag->distance < b.frag->distance : false;
+        });
         double C[3] = {0, 0, 0}, T = 1;
-        for (auto& sg : segs) integrateSegment(tf, sg.s0, sg.s1, sg.t1 - sg.t0, C, T);
+        const double thr = sf.depthOutOpacity;
+        bool reached = false;
+        for (const Item& it : items) {
+          if (it.frag) {
+            if (thr > 0 && !reached && 1 - T * (1 - it.frag->rgba[3]) >= thr) {
+              reached = true;
+              (*depthOut)[pix] = it.t0;
+            }
+            for (int q = 0; q < 3; ++q) C[q] += T * it.frag->rgba[q];
+            T *= 1 - it.frag->rgba[3];
+            continue;
+          }
+          const Seg& sg = *it.seg;
+          const double T0 = T;
+          double C0[3] = {C[0], C[1], C[2]};
+          integrateSegment(tf, sg.s0, sg.s1, sg.t1 - sg.t0, C, T);
+          if (thr > 0 && !reached && 1 - T >= thr) {
+            // Bisection on the distance inside the piece, each trial a fresh integral of its front part.
+            reached = true;
+            double lo = sg.t0, hi = sg.t1;
+            for (int k = 0; k < 40; ++k) {
+              const double mid = 0.5 * (lo + hi);
+              double c2[3] = {C0[0], C0[1], C0[2]}, T2 = T0;
+              integrateSegment(tf, sg.s0, sg.s0 + (sg.s1 - sg.s0) * (mid - sg.t0) / (sg.t1 - sg.t0), mid - sg.t0, c2, T2);
+              (1 - T2 >= thr ? hi : lo) = mid;
+            }
+            (*depthOut)[pix] = 0.5 * (lo + hi);
+          }
+        }
+        if (std::isfinite(stop)) {  // the opaque surface behind
+          const double* c = sf.color.empty() ? nullptr : &sf.color[pix * 4];
+          const double sc[4] = {c ? c[0] : 0.0, c ? c[1] : 0.0, c ? c[2] : 0.0, c ? c[3] : 1.0};
+          if (thr > 0 && !reached && 1 - T * (1 - sc[3]) >= thr) {
+            reached = true;
+            (*depthOut)[pix] = stop;
+          }
+          for (int q = 0; q < 3; ++q) C[q] += T * sc[q];
+          T *= 1 - sc[3];
+        }
         float* p = img.pixel(x, y);
         p[0] = float(C[0]), p[1] = float(C[1]), p[2] = float(C[2]), p[3] = float(1 - T);
       }
