@@ -168,6 +168,16 @@ foreach(np 2 4 5)
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_mpi_subcomm_check>)
   set_tests_properties(mpi.subcomm.np${np} PROPERTIES LABELS mpi TIMEOUT 120 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2)
 endforeach()
+# Surfaces and depth (issue 24): each rank its share of the layer and fragments.
+add_executable(tetvr_mpi_depth_check mpi/mpi_depth_check.cpp mpi/mpi_gtest_main.cpp)
+target_include_directories(tetvr_mpi_depth_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tetvr_mpi_depth_check PRIVATE tetvr tetvr_mpi tetvr_reference tetvr_warnings GTest::gtest)
+target_compile_definitions(tetvr_mpi_depth_check PRIVATE ${TEST_DEFS})
+foreach(np 2 3 4)
+  add_test(NAME mpi.depth.np${np}
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS} $<TARGET_FILE:tetvr_mpi_depth_check>)
+  set_tests_properties(mpi.depth.np${np} PROPERTIES LABELS mpi TIMEOUT 120 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2)
+endforeach()
 # Parallel reading (.pvtu), series (.pvd) and field lists through the CLI.
 add_test(NAME mpi.pvtu_series
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/pvtu_check.sh $<TARGET_FILE:tetvr_cli> ${MPIEXEC_EXECUTABLE}

@@ -188,7 +188,7 @@ Image referenceRender(const TetMesh& m, const Camera& cam, const TransferFunctio
           return a.frag && b.frag ? a.frag->distance < b.frag->distance : false;
         });
         double C[3] = {0, 0, 0}, T = 1;
-        const double thr = sf.depthOutOpacity;
+        const double thr = depthOut ? sf.depthOutOpacity : 0.0;  // (no depth asked for: none solved)
         bool reached = false;
         for (const Item& it : items) {
           if (it.frag) {
