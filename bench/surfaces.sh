@@ -5,7 +5,7 @@
 # camera (--depth-in: it hides the half of the volume behind it). Alternating
 # rounds, medians of the frame time; the ratio, and the segments and cells
 # culled behind the surface (the stats' segments_behind_surface,
-# cells_behind_surface).
+# cells_behind_surface), and the processes' user CPU time.
 #   bench/surfaces.sh [BUILD] [ROUNDS] [SIZE] [THREADS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -21,7 +21,7 @@ mesh=$build/data/oxygen_post_tet/post_tet.vtk
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 run=("$T" render "$mesh" --view iso --size "$size" --threads "$threads" --out "" --no-table)
-"${run[@]}" --stats "$out/cam.json" >/dev/null
+"${run[@]}" --stats "$out/cam.json" >/dev/null 2>&1
 # The plane's distances along each pixel's ray (the camera contract of
 # docs/rendering_model.md), written as float32 NPY.
 python3 - "$out/cam.json" "$size" "$out/depth.npy" <<'PY'
@@ -48,8 +48,8 @@ with open(sys.argv[3], "wb") as o:
     o.write(struct.pack("<%df" % len(vals), *vals))
 PY
 for ((k = 0; k < rounds; ++k)); do
-  "${run[@]}" --stats "$out/plain_$k.json" >/dev/null
-  "${run[@]}" --depth-in "$out/depth.npy" --stats "$out/plane_$k.json" >/dev/null
+  /usr/bin/time -f %U -o "$out/plain_$k.cpu" "${run[@]}" --stats "$out/plain_$k.json" >/dev/null 2>&1
+  /usr/bin/time -f %U -o "$out/plane_$k.cpu" "${run[@]}" --depth-in "$out/depth.npy" --stats "$out/plane_$k.json" >/dev/null 2>&1
 done
 python3 - "$out" "$rounds" <<'PY'
 import json, statistics, sys
@@ -59,7 +59,8 @@ def load(kind):
     for k in range(n):
         f = json.load(open(f"{d}/{kind}_{k}.json"))["frames"][0]
         c = lambda key: sum(r["counters"].get(key, 0) for r in f["ranks"])
-        rows.append((f["time_s"], f["segments"], c("segments_behind_surface"), c("cells_behind_surface"), c("cells_projected")))
+        cpu = float(open(f"{d}/{kind}_{k}.cpu").read().split()[-1])
+        rows.append((f["time_s"], f["segments"], c("segments_behind_surface"), c("cells_behind_surface"), c("cells_projected"), cpu))
     return rows
 plain, plane = load("plain"), load("plane")
 tp, tq = statistics.median(r[0] for r in plain), statistics.median(r[0] for r in plane)
@@ -67,4 +68,8 @@ print(f"no surface:    median frame {tp:.4f} s over {n} rounds, {plain[0][1]} se
 print(f"opaque plane:  median frame {tq:.4f} s, {plane[0][1]} segments integrated, "
       f"{plane[0][2]} segments culled behind the surface, {plane[0][3]} cells culled whole")
 print(f"ratio (plane / none): {tq / tp:.3f}   (frame times: none {[round(r[0], 4) for r in plain]}, plane {[round(r[0], 4) for r in plane]})")
+# On a shared machine the wall time also holds the waits for a CPU: the
+# process's user CPU time (reading the mesh included, the same in both) too.
+cp, cq = statistics.median(r[5] for r in plain), statistics.median(r[5] for r in plane)
+print(f"user CPU per run (read + set-up + frame): none {cp:.2f} s, plane {cq:.2f} s, ratio {cq / cp:.3f}")
 PY

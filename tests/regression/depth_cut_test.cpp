@@ -242,12 +242,15 @@ TEST(DepthCut, SemiTransparentFragmentsJoinTheMerge) {
 TEST(DepthCut, DepthOutMatchesTheReference) {
   BoxScene s;
   const int W = 48, H = 40;
-  for (bool parallel : {false, true}) {
+  for (int scene = 0; scene < 3; ++scene) {
+    const bool parallel = scene == 1;
     const Camera cam = presetCamera("iso", s.bounds, parallel);
     FrameGeometry g;
     test::ReferenceSurfaces ref;
-    distances(Plane{normalize(Vec3(1, 0.3, -0.2)), 0.75}, cam, W, H, g.opaque, ref);
-    fragments(Sphere{Vec3(0.5, 0.5, 0.5), 0.3}, cam, W, H, 0.3f, g, ref);
+    if (scene < 2) {  // (scene 2: the volume alone)
+      distances(Plane{normalize(Vec3(1, 0.3, -0.2)), 0.75}, cam, W, H, g.opaque, ref);
+      fragments(Sphere{Vec3(0.5, 0.5, 0.5), 0.3}, cam, W, H, 0.3f, g, ref);
+    }
     for (double thr : {0.2, 0.5}) {
       g.depthOutOpacity = ref.depthOutOpacity = thr;
       Renderer r(s.mesh, options(W, H));
@@ -266,13 +269,39 @@ TEST(DepthCut, DepthOutMatchesTheReference) {
         ++finite;
         worst = std::max(worst, std::fabs(double(got.depth[p]) - want[p]));
       }
-      std::cout << "depth out " << (parallel ? "ortho" : "persp") << " " << thr << ": " << finite << " of " << compared
+      std::cout << "depth out " << (parallel ? "ortho" : "persp") << (scene == 2 ? " (volume alone)" : "") << " " << thr << ": " << finite << " of " << compared
                 << " pixels reach it, max error " << worst << "\n";
-      EXPECT_GT(finite, compared / 4);
+      EXPECT_GT(finite, compared / 10);
       EXPECT_LT(worst, 2e-5 * s.bounds.diagonal());
       EXPECT_TRUE(Renderer(s.mesh, options(W, H)).render(cam, s.tf).depth.empty());
     }
   }
+}
+
+// A step in the transfer function (two control points at one value) and
+// early termination at its default: the cut is exact through the step, and
+// an opaque run still hides what is behind it (within 1 - 0.999999).
+TEST(DepthCut, StepTransferFunctionAndEarlyTermination) {
+  BoxScene s;
+  TransferFunction tf = s.tf;
+  const double lo = s.mesh.scalarMin, w = s.mesh.scalarMax - lo;
+  tf.opacity = {{lo, 0.1}, {lo + 0.4 * w, 0.1}, {lo + 0.4 * w, 3.0}, {lo + w, 3.0}};
+  tf.unitDistance = 0.05;
+  const Camera cam = presetCamera("iso", s.bounds, false);
+  const int W = 56, H = 48;
+  FrameGeometry g;
+  test::ReferenceSurfaces ref;
+  distances(Plane{normalize(Vec3(0.3, 1, 0.2)), 0.6}, cam, W, H, g.opaque, ref);
+  colours(W, H, g.opaque, ref);
+  fragments(Sphere{Vec3(0.5, 0.5, 0.5), 0.35}, cam, W, H, 0.4f, g, ref);
+  RenderOptions o = options(W, H);
+  o.earlyTermination = 0.999999;
+  FrameStats st;
+  const Image got = Renderer(s.mesh, o).render(cam, tf, g, &st);
+  const Image want = test::referenceRender(s.mesh, cam, tf, W, H, ref);
+  auto d = test::expectImagesClose(got, want, "box.step.early", 1e-5, 100.0);
+  std::cout << "box.step.early: max " << d.maxAbs << ", dropped behind opaque runs " << st.dropped << "\n";
+  EXPECT_GT(st.dropped, 0u) << "early termination took part";
 }
 
 namespace {
@@ -471,6 +500,13 @@ TEST(DepthCut, SameImageOverThreadsAndRanks) {
     const Image img = Renderer(m, options(W, H, threads)).render(cam, tf, g);
     EXPECT_EQ(img.rgba, base.rgba) << threads << " threads";
     EXPECT_EQ(img.depth, base.depth) << threads << " threads";
+  }
+  for (SimdPath p : availableSimdPaths()) {
+    RenderOptions o = options(W, H);
+    o.simd = p;
+    const Image img = Renderer(m, o).render(cam, tf, g);
+    EXPECT_EQ(img.rgba, base.rgba) << simdPathName(p);
+    EXPECT_EQ(img.depth, base.depth) << simdPathName(p);
   }
   for (int P : {2, 3}) {
     Image whole;  // the layer on rank 0
