@@ -47,6 +47,8 @@ struct FrameGeometry {
   std::vector<SurfaceFragment> fragments;  // any order, any number per pixel
   // > 0: the frame also returns Image::depth, the distance at which each
   // pixel's accumulated opacity first reaches this value (+inf: never).
+  // Under MPI the largest any rank passes; the depth is on rank 0 with the
+  // image (docs/rendering_model.md, "Surfaces and depth").
   double depthOutOpacity = 0;
 };
 
