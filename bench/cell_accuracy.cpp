@@ -6,6 +6,7 @@
 // and with the camera inside the mesh.
 //   tetvr_cell_accuracy SIZE [BLUNTFIN_XYZ Q OXYGEN_XYZ Q COMBUSTOR_XYZ Q]
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 
 #include "cell_scenes.hpp"
@@ -17,14 +18,30 @@ using namespace tetvr;
 
 namespace {
 
-// The cells of g whose node average lies in the middle of g's bounds (a
-// box of `fraction` of each side), with the points they use.
+Vec3 cellCentre(const UnstructuredGrid& g, size_t c) {
+  Vec3 m;
+  for (int64_t k = g.offsets[c]; k < g.offsets[c + 1]; ++k) m = m + g.point(size_t(g.connectivity[size_t(k)]));
+  return (1.0 / double(g.offsets[c + 1] - g.offsets[c])) * m;
+}
+
+// The cells of g whose node average lies in a box of `fraction` of each side
+// of g's bounds, around the cell nearest the middle of the bounds (the
+// middle itself may hold no cell: the Oxygen Post's post), with the points
+// they use.
 UnstructuredGrid crop(const UnstructuredGrid& g, double fraction) {
   const Bounds b = test::gridBounds(g);
+  const Vec3 mid = b.center();
+  Vec3 centre = mid;
+  double best = 1e300;
+  for (size_t c = 0; c < g.cellCount(); ++c) {
+    const Vec3 m = cellCentre(g, c);
+    const double d = dot(m - mid, m - mid);
+    if (d < best) best = d, centre = m;
+  }
   Bounds box;
   for (int a = 0; a < 3; ++a) {
-    const double c = 0.5 * (b.lo[a] + b.hi[a]), h = 0.5 * fraction * (b.hi[a] - b.lo[a]);
-    box.lo[a] = c - h, box.hi[a] = c + h;
+    const double h = 0.5 * fraction * (b.hi[a] - b.lo[a]);
+    box.lo[a] = centre[a] - h, box.hi[a] = centre[a] + h;
   }
   UnstructuredGrid out;
   out.source = g.source + " (crop)";
@@ -100,12 +117,15 @@ int main(int argc, char** argv) {
     const char* names[3] = {"Blunt Fin (crop)", "Oxygen Post (crop)", "Combustor (crop)"};
     const double fraction[3] = {0.3, 0.3, 0.3};
     for (int i = 0; i < 3 && argc > 3 + 2 * i; ++i) {
-      // A crop of at most 400 cells, so the reference takes seconds.
+      // A crop of at most TETVR_CROP_CELLS (400) cells, so the reference
+      // takes seconds to minutes.
+      const char* env = std::getenv("TETVR_CROP_CELLS");
+      const size_t most = env && std::atoi(env) > 0 ? size_t(std::atoi(env)) : 400;
       const UnstructuredGrid g = readPlot3d(argv[2 + 2 * i], argv[3 + 2 * i]);
       double f = fraction[i];
       UnstructuredGrid c = crop(g, f);
-      while (c.cellCount() > 400) c = crop(g, f *= 0.8);
-      report(names[i], c, "Density", size);
+      while (c.cellCount() > most) c = crop(g, f *= 0.8);
+      report(names[i], c, i == 1 ? "VelocityMagnitude" : "Density", size);  // (the post's Density is constant)
     }
   } catch (const std::exception& e) {
     std::cerr << "tetvr_cell_accuracy: " << e.what() << "\n";

@@ -5,27 +5,34 @@
 # hexahedra: six axis views at 400x400 and iso at 800x800, mean frame over
 # the views, alternating native and split rounds, medians; the cost per
 # segment (frame time x threads / segments) and the peak memory per cell.
-#   bench/cells.sh [BUILD] [ROUNDS]
+#   bench/cells.sh [BUILD] [ROUNDS] [PARTS] [CROP_CELLS]
+# PARTS: all (default), accuracy or speed; CROP_CELLS: the most cells of a
+# PLOT3D crop the reference renders (default 400).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
 rounds=${2:-3}
+parts=${3:-all}
+crop_cells=${4:-400}
 . bench/machine.sh
 machine_line
 T=$build/tetvr
 bf=(share/data/bluntfin/bluntfinxyz.bin share/data/bluntfin/bluntfinq.bin)
 op=(data/oxygen_post_tet/postxyz.bin data/oxygen_post_tet/postq.bin)
 cb=(data/combustor_tet/combxyz.bin data/combustor_tet/combq.bin)
-echo "== accuracy (iso, perspective; PLOT3D: a crop of the middle, Density)"
-"$build/bench/tetvr_cell_accuracy" 48 "${bf[@]}" "${op[@]}" "${cb[@]}"
+if [ "$parts" != speed ]; then
+  echo "== accuracy (iso, perspective; PLOT3D: a crop of at most $crop_cells cells around the middle; Density, the Oxygen Post's velocity magnitude)"
+  TETVR_CROP_CELLS=$crop_cells "$build/bench/tetvr_cell_accuracy" 48 "${bf[@]}" "${op[@]}" "${cb[@]}"
+fi
+[ "$parts" = accuracy ] && exit 0
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-frame() {  # NAME XYZ Q SPLIT? -> "mean_frame_s segments threads peak_bytes cells"
-  local name=$1 xyz=$2 q=$3 split=$4 extra=()
+frame() {  # NAME XYZ Q SPLIT? FIELD -> "mean_frame_s segments threads peak_bytes cells"
+  local name=$1 xyz=$2 q=$3 split=$4 field=$5 extra=()
   [ "$split" = 1 ] && extra=(--split-cells)
-  "$T" render "$xyz" --q "$q" --field Density --view +x,-x,+y,-y,+z,-z --size 400x400 --out "" --no-table \
+  "$T" render "$xyz" --q "$q" --field "$field" --view +x,-x,+y,-y,+z,-z --size 400x400 --out "" --no-table \
     "${extra[@]}" --stats "$out/a.json" >/dev/null
-  "$T" render "$xyz" --q "$q" --field Density --view iso --size 800x800 --out "" --no-table \
+  "$T" render "$xyz" --q "$q" --field "$field" --view iso --size 800x800 --out "" --no-table \
     "${extra[@]}" --stats "$out/b.json" >/dev/null
   python3 - "$out/a.json" "$out/b.json" <<'PY'
 import json, sys
@@ -42,15 +49,17 @@ print(sum(frames) / len(frames), segs / len(frames), threads, peak, cells)
 PY
 }
 echo "== speed (mean frame over +x -x +y -y +z -z at 400x400 and iso at 800x800)"
-for ds in bluntfin oxygen_post; do
+# (The Oxygen Post's Density is constant: its velocity magnitude instead.)
+for ds in ${CELLS_DATASETS:-bluntfin oxygen_post}; do
   case $ds in
-    bluntfin) files=("${bf[@]}") ;;
-    oxygen_post) files=("${op[@]}") ;;
+    bluntfin) files=("${bf[@]}") field=Density ;;
+    oxygen_post) files=("${op[@]}") field=VelocityMagnitude ;;
   esac
+  echo "$ds: field $field"
   nat=() spl=()
   for ((r = 0; r < rounds; ++r)); do
-    nat+=("$(frame $ds "${files[@]}" 0)")
-    spl+=("$(frame $ds "${files[@]}" 1)")
+    nat+=("$(frame $ds "${files[@]}" 0 $field)")
+    spl+=("$(frame $ds "${files[@]}" 1 $field)")
   done
   python3 - "$ds" "${#nat[@]}" "${nat[@]}" "${spl[@]}" <<'PY'
 import statistics, sys
