@@ -109,6 +109,21 @@ bool tangent(const NativeField& cell, const double r[3], const double dp[3], dou
   return mesh::solve3(J, dp, t);
 }
 
+// How far the field at r is from the field at x^-1(p), to first order: the
+// field's gradient along Newton's correction J(r)^-1 (p - x(r)). (Infinite
+// where J is singular.)
+double fieldError(const NativeField& cell, const double r[3], const double p[3]) {
+  double x[3], J[3][3], e[3];
+  mesh::evalMap(cell.map, r, x, J);
+  const double f[3] = {p[0] - x[0], p[1] - x[1], p[2] - x[2]};
+  if (!mesh::solve3(J, f, e)) return 1e300;
+  const double* a = cell.field;
+  const double g0 = a[1] + a[4] * r[1] + a[6] * r[2] + a[7] * (r[1] * r[2]);
+  const double g1 = a[2] + a[4] * r[0] + a[5] * r[2] + a[7] * (r[0] * r[2]);
+  const double g2 = a[3] + a[5] * r[1] + a[6] * r[0] + a[7] * (r[0] * r[1]);
+  return std::fabs(g0 * e[0] + g1 * e[1] + g2 * e[2]);
+}
+
 void model(const NativeField& cell, const Ray& ray, double u0, double u1, const double r0[3], const double r1[3],
            double tolS, int depth, Pieces& out) {
   double r[5][3], v[5];
@@ -120,15 +135,13 @@ void model(const NativeField& cell, const Ray& ray, double u0, double u1, const 
   for (int a = 0; a < 3; ++a) extent = std::max(extent, std::fabs(r1[a] - r0[a]));
   bool linear = cell.affine || cell.bend * extent * extent * cell.gradient <= 0.25 * tolS;
   if (!linear) {
-    // The bound failed; the map's residual at the linear midpoint (through
-    // |J^-1|, as for the cubic below) may still show them linear enough.
-    double p[3], rm[3], x[3];
+    // The bound failed; the field's error at the linear midpoint (where a
+    // smooth bend of the reference coordinates strays most) may still show
+    // them linear enough.
+    double p[3], rm[3];
     ray.point(0.5 * (u0 + u1), p);
     for (int a = 0; a < 3; ++a) rm[a] = 0.5 * (r0[a] + r1[a]);
-    mesh::mapPoint(cell.map, rm, x);
-    double res = 0;
-    for (int a = 0; a < 3; ++a) res = std::max(res, std::fabs(x[a] - p[a]));
-    linear = cell.inverse * res * cell.gradient <= 0.25 * tolS;
+    linear = fieldError(cell, rm, p) <= 0.25 * tolS;
   }
   const double tolR = std::min(1e-4, std::max(1e-12, std::sqrt(0.1 * tolS / std::max(cell.gradient, 1e-300))));
   double t0[3] = {0, 0, 0}, t1[3] = {0, 0, 0};
@@ -150,15 +163,12 @@ void model(const NativeField& cell, const Ray& ray, double u0, double u1, const 
     }
   }
   if (!linear) {
-    // The cubic's error, from the map's residual at the midpoint (through
-    // |J^-1|): within the tolerance, the cubic's points stand; else Newton's
-    // method from them.
-    double p[3], x[3];
+    // The cubic's error, the field's error at its midpoint (fieldError):
+    // within the tolerance, the cubic's points stand; else Newton's method
+    // from them.
+    double p[3];
     ray.point(0.5 * (u0 + u1), p);
-    mesh::mapPoint(cell.map, r[2], x);
-    double res = 0;
-    for (int a = 0; a < 3; ++a) res = std::max(res, std::fabs(x[a] - p[a]));
-    if (!hermite || cell.inverse * res * cell.gradient > 0.25 * tolS) {
+    if (!hermite || fieldError(cell, r[2], p) > 0.25 * tolS) {
       for (int k = 1; k < 4; ++k) {
         ray.point(u0 + (k / 4.0) * (u1 - u0), p);
         double guess[3] = {r[k][0], r[k][1], r[k][2]};
