@@ -1,6 +1,6 @@
 // Times the collective read of one mesh file under mpiexec (readMeshShare,
 // as `tetvr render` reads it) and reports every rank's peak memory: a
-// one-piece .vtu with appended data is read in shares by every rank
+// one-piece .vtu with binary arrays is read in shares by every rank
 // (docs/parallel.md), any other file by rank 0. bench/coop_read.sh runs it
 // at P = 1 and P = 4. Rank 0 prints, once every rank has read:
 //   ranks=<P> read_s=<wall seconds, slowest rank> cpu_s=<CPU seconds, all ranks> cells=<tetrahedra and native cells, all ranks>

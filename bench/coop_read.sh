@@ -9,7 +9,8 @@
 # at most 1.3x). Both the file tetvr writes (one zlib block per array: each
 # rank inflates the blocks as a stream up to its share) and the same mesh
 # rewritten by VTK's writer (32 KiB blocks: each rank decodes only its
-# blocks), when bench/big_mesh.sh's VTK venv is there.
+# blocks) and inline (base64, 32 KiB zlib blocks), when bench/big_mesh.sh's
+# VTK venv is there.
 # With RENDER=1, also once: a whole `tetvr render` (iso 200x200, one
 # thread a rank) of the VTK-written file (else tetvr's) at P = 1 and P = 4,
 # each rank's peak (/usr/bin/time %M): reading and the renderer's set-up.
@@ -34,6 +35,20 @@ if [ ! -s "$vmesh" ] && [ -x "$venv/bin/python" ] && "$venv/bin/python" -c "impo
   "$venv/bin/python" bench/vtk_rewrite.py "$mesh" "$vmesh"
 fi
 [ -s "$vmesh" ] && files+=("$vmesh") || echo "vtk-written file: ABSENT (no VTK venv at $venv; bench/big_mesh.sh makes one)"
+# The same mesh inline (base64, zlib blocks: DataMode Binary, as meshio and
+# VTK's inline writers lay it out).
+imesh=${mesh%.vtu}.inline.vtu
+if [ ! -s "$imesh" ] && [ -x "$venv/bin/python" ] && "$venv/bin/python" -c "import vtkmodules.vtkIOXML" 2>/dev/null; then
+  "$venv/bin/python" - "$mesh" "$imesh" <<'PY'
+import sys
+from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader, vtkXMLUnstructuredGridWriter
+r = vtkXMLUnstructuredGridReader(); r.SetFileName(sys.argv[1]); r.Update()
+w = vtkXMLUnstructuredGridWriter(); w.SetInputData(r.GetOutput()); w.SetFileName(sys.argv[2])
+w.SetDataModeToBinary(); w.SetCompressorTypeToZLib(); w.SetHeaderTypeToUInt64()
+sys.exit(0 if w.Write() else f"{sys.argv[2]}: VTK could not write it")
+PY
+fi
+[ -s "$imesh" ] && files+=("$imesh")
 echo "mpiexec: $(mpiexec --version | head -1); $rounds alternating rounds, medians"
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT

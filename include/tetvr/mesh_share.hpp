@@ -1,11 +1,12 @@
 // Reading a mesh file collectively: each rank gets its share. A .pvtu's
 // pieces (or a multi-piece .vtu's) are divided among the ranks in contiguous
-// runs and each rank reads only its own; a one-piece .vtu with appended
-// data (raw or zlib) is read cooperatively: each rank decodes its share of
-// the cells and the blocks of the points they use. So no rank ever holds
-// the whole mesh. Any other file (legacy .vtk, inline or ascii .vtu, .off,
-// PLOT3D) is read by rank 0 alone, and the renderer then scatters it round
-// robin; `note` then says so (docs/parallel.md, "Reading under mpiexec").
+// runs and each rank reads only its own; a one-piece .vtu with binary
+// arrays (appended or inline, raw or zlib) is read cooperatively: each rank
+// decodes its share of the cells and the blocks of the points they use. So
+// no rank ever holds the whole mesh. Any other file (legacy .vtk, an ascii
+// .vtu, .off, PLOT3D) is read by rank 0 alone, and the renderer then
+// scatters it round robin; `note` then says so (docs/parallel.md, "Reading
+// under mpiexec").
 #pragma once
 #include <string>
 #include <vector>

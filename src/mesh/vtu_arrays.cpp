@@ -10,6 +10,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "mesh/base64.hpp"
 #include "render/worker_pool.hpp"
 #include "tetvr/types.hpp"
 
@@ -187,6 +188,7 @@ struct ThreadState {
   libdeflate_decompressor* inflater = nullptr;
   std::unique_ptr<uint8_t[]> scratch;
   size_t scratchSize = 0;
+  std::vector<uint8_t> text64;  // bytes decoded from a base64 array left encoded
   ~ThreadState() {
     if (inflater) libdeflate_free_decompressor(inflater);
   }
@@ -333,11 +335,27 @@ class Decoder {
     }
   }
 
+  // The array's stored bytes [x, y): in place, or decoded from its base64
+  // text (only the characters that hold them) into the thread's buffer.
+  const uint8_t* view(const EncodedArray& a, size_t x, size_t y, ThreadState& s) const {
+    if (a.text64.empty()) return a.bytes + x;
+    const size_t from = a.skip64 + x, to = a.skip64 + y;
+    const size_t c0 = from / 3 * 4, c1 = std::min(a.text64.size(), (to + 2) / 3 * 4);
+    const std::string_view t = a.text64.substr(c0, c1 - c0);
+    const Base64Plan plan = planBase64(t);
+    if (plan.badAt != SIZE_MAX || plan.bytes < to - from / 3 * 3) fail(a, "invalid base64 data");
+    s.text64.resize(plan.bytes);
+    for (const Base64Segment& g : plan.segments)
+      if (!decodeBase64Segment(t, g, s.text64.data())) fail(a, "invalid base64 character");
+    return s.text64.data() + from % 3;
+  }
+
   void inflate(const EncodedArray& a, size_t b, uint8_t* out, ThreadState& s) const {
     if (!s.inflater && !(s.inflater = libdeflate_alloc_decompressor())) throw std::bad_alloc();
     const auto& k = a.blocks[b];
     size_t got = 0;
-    const libdeflate_result r = libdeflate_zlib_decompress(s.inflater, a.bytes + k.in, k.inSize, out, k.outSize, &got);
+    const uint8_t* in = view(a, k.in, k.in + k.inSize, s);
+    const libdeflate_result r = libdeflate_zlib_decompress(s.inflater, in, k.inSize, out, k.outSize, &got);
     if (r != LIBDEFLATE_SUCCESS || got != k.outSize)
       fail(a, "corrupt zlib block " + std::to_string(b) + " (" + (r == LIBDEFLATE_SUCCESS ? "wrong size" : inflateError(r)) + ")");
   }
@@ -356,8 +374,7 @@ class Decoder {
       z_stream& z;
       ~End() { inflateEnd(&z); }
     } end{z};
-    const uint8_t* in = a.bytes + k.in;
-    size_t inLeft = k.inSize;
+    size_t fed = 0, inLeft = k.inSize;
     uint8_t* chunk = s.buffer(kChunk);
     bool ended = false;
     for (size_t done = 0; done < need;) {
@@ -366,10 +383,10 @@ class Decoder {
       z.avail_out = uInt(want);
       while (z.avail_out && !ended) {
         if (!z.avail_in && inLeft) {
-          const size_t n = std::min<size_t>(inLeft, size_t(1) << 30);
-          z.next_in = const_cast<Bytef*>(in);
+          const size_t n = std::min<size_t>(inLeft, a.text64.empty() ? size_t(1) << 30 : kChunk);
+          z.next_in = const_cast<Bytef*>(view(a, k.in + fed, k.in + fed + n, s));
           z.avail_in = uInt(n);
-          in += n, inLeft -= n;
+          fed += n, inLeft -= n;
         }
         const int r = ::inflate(&z, Z_NO_FLUSH);
         if (r == Z_STREAM_END) ended = true;
@@ -383,7 +400,12 @@ class Decoder {
         uint8_t extra;
         z.next_out = &extra;
         z.avail_out = 1;
-        if (!z.avail_in && inLeft) z.next_in = const_cast<Bytef*>(in), z.avail_in = uInt(std::min<size_t>(inLeft, 1u << 30));
+        if (!z.avail_in && inLeft) {
+          const size_t n = std::min<size_t>(inLeft, kChunk);
+          z.next_in = const_cast<Bytef*>(view(a, k.in + fed, k.in + fed + n, s));
+          z.avail_in = uInt(n);
+          fed += n, inLeft -= n;
+        }
         const int r = ::inflate(&z, Z_NO_FLUSH);
         if (r != Z_STREAM_END || z.avail_out == 0) corrupt("more bytes than its header says");
       }
@@ -402,11 +424,12 @@ class Decoder {
     };
     if (a.blocks.empty()) {
       const size_t n = t.last - t.first;
+      const uint8_t* src = view(a, t.first * ts, t.last * ts, s);
       if (same) {
-        std::memcpy(sinkBytes + (t.first - w.lo) * ts, a.bytes + t.first * ts, n * ts);
+        std::memcpy(sinkBytes + (t.first - w.lo) * ts, src, n * ts);
         shift(t.first - w.lo, n);
       } else {
-        emit(job, a.bytes + t.first * ts, t.first, t.last);
+        emit(job, src, t.first, t.last);
       }
       return;
     }

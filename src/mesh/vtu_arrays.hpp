@@ -48,6 +48,11 @@ struct EncodedArray {
   };
   std::vector<Block> blocks;  // empty: stored uncompressed
   size_t values = 0;          // how many the array holds
+  // Base64 left encoded (bytes is then null): `bytes` [x, y) are decoded
+  // bytes [skip64 + x, skip64 + y) of text64 (one chunk, no whitespace),
+  // decoded when a task needs them.
+  std::string_view text64;
+  size_t skip64 = 0;
 };
 
 struct ArrayJob {

@@ -86,8 +86,8 @@ class VtuParser {
   }
 
   // The header alone: how many pieces, and whether a one-piece file can be
-  // read in shares (every array appended raw: its blocks can be found
-  // without decoding the rest).
+  // read in shares (every array binary: its blocks can be found without
+  // decoding the rest; ascii values would have to be parsed whole).
   mesh::VtuLayout probe() {
     pugi::xml_document doc;
     auto grid = open(doc);
@@ -97,13 +97,12 @@ class VtuParser {
       ++out.pieces;
     }
     if (!out.pieces) m_fail("no <Piece> element");
-    out.shareable = m_appendedRaw;
-    if (!m_appendedRaw) out.why = "its arrays are not appended raw (inline, base64 or ascii data)";
+    out.shareable = true;
     for (auto piece : grid.children("Piece"))
       for (const char* section : {"Points", "Cells", "PointData", "CellData"})
         for (auto a : piece.child(section).children("DataArray"))
-          if (std::string(a.attribute("format").value()) != "appended" && out.shareable)
-            out.shareable = false, out.why = "its array '" + std::string(a.attribute("Name").value()) + "' is not appended data";
+          if (std::string(a.attribute("format").value()) == "ascii" && out.shareable)
+            out.shareable = false, out.why = "its array '" + std::string(a.attribute("Name").value()) + "' is ascii";
     return out;
   }
 
@@ -239,7 +238,12 @@ class VtuParser {
       } else if (format == "binary") {
         std::string_view t = trim(en.node.child_value());
         job.source.where = "inline data at byte " + std::to_string(fileOffset(t.data()));
-        if (std::find_if(t.begin(), t.end(), isSpace) != t.end()) t = packed(t);
+        const bool spaced = std::find_if(t.begin(), t.end(), isSpace) != t.end();
+        if (m_lazy && !spaced) {
+          describeBase64(job, t);
+          continue;
+        }
+        if (spaced) t = packed(t);
         plans.emplace_back(e, plan(t, en.what));
         texts.push_back(t);
       } else if (format == "appended") {
@@ -250,6 +254,10 @@ class VtuParser {
         } else {
           std::string_view t = m_appended.substr(o);
           t = t.substr(0, base64Extent(t, en.what));
+          if (m_lazy) {
+            describeBase64(job, t);
+            continue;
+          }
           plans.emplace_back(e, plan(t, en.what));
           texts.push_back(t);
         }
@@ -257,7 +265,10 @@ class VtuParser {
         m_fail(en.what + ": unknown format '" + format + "'");
       }
     }
-    if (plans.empty()) return;
+    if (plans.empty()) {
+      if (!m_lazy) m_appendedPacked = std::string();
+      return;
+    }
     // Base64: every segment of every array is a task.
     std::vector<std::pair<size_t, size_t>> segments;  // plan, segment
     for (size_t p = 0; p < plans.size(); ++p) {
@@ -281,7 +292,50 @@ class VtuParser {
       if (bad[p]) m_fail("invalid base64 character in " + job.source.what);
       describe(job, job.owned.data(), job.owned.size());
     }
-    m_appendedPacked = std::string();
+    if (!m_lazy) m_appendedPacked = std::string();
+  }
+
+  // A base64 array left encoded (a share decodes only the characters its
+  // values need, vtu_arrays.hpp): its header decoded here, and where its
+  // data begin in the text. VTK encodes a compressed array's header as a
+  // chunk of its own (and an uncompressed one's header with its data, or
+  // apart): a header chunk ends in padding or holds a multiple of 3 bytes.
+  void describeBase64(ArrayJob& job, std::string_view t) {
+    const std::string& what = job.source.what;
+    const size_t hs = headerSize();
+    size_t hlen = hs;
+    if (m_compressed) {
+      const size_t room = t.size() / 4 * 3 + 3;
+      const uint64_t nb = loadHeader(decodePrefix(t, hs, what).data(), hs, 0, what);
+      if (nb > room / hs) m_fail(what + ": compressed block count " + std::to_string(nb) + " beyond the data, " + job.source.where);
+      hlen = size_t(3 + nb) * hs;
+    }
+    const std::vector<uint8_t> head = decodePrefix(t, hlen, what);
+    const size_t hchars = (hlen + 2) / 3 * 4;
+    const bool apart = hlen % 3 == 0 || t[hchars - 1] == '=';
+    const std::string_view data = apart ? t.substr(hchars) : t;
+    const size_t skip = apart ? 0 : hlen;
+    // Decoded bytes of `data` from its length and padding (not a scan).
+    const size_t len = data.size();
+    if (len % 4 == 1) m_fail("invalid base64 character in " + what);
+    size_t decoded = len / 4 * 3 + (len % 4 ? len % 4 - 1 : 0);
+    if (len % 4 == 0 && len && data[len - 1] == '=') decoded -= (data[len - 2] == '=') ? 2 : 1;
+    const size_t avail = decoded > skip ? decoded - skip : 0;
+    describe(job, head.data(), hlen + avail);  // (reads the header alone; the data's size is checked against avail)
+    job.source.bytes = nullptr;
+    job.source.text64 = data;
+    job.source.skip64 = skip;
+  }
+
+  std::vector<uint8_t> decodePrefix(std::string_view t, size_t bytes, const std::string& what) const {
+    const size_t chars = (bytes + 2) / 3 * 4;
+    if (chars > t.size()) m_fail(what + ": binary block header truncated");
+    auto p = mesh::planBase64(t.substr(0, chars));
+    std::vector<uint8_t> out(p.bytes);
+    for (auto& s : p.segments)
+      if (!mesh::decodeBase64Segment(t, s, out.data())) m_fail("invalid base64 character in " + what);
+    if (p.badAt != SIZE_MAX || out.size() < bytes) m_fail("invalid base64 character in " + what);
+    return out;
   }
 
   mesh::Base64Plan plan(std::string_view t, const std::string& what) {
@@ -573,6 +627,7 @@ class VtuParser {
   std::vector<Entry> m_entries;
   std::vector<ArrayJob> m_jobs;
   bool m_appendedRaw = false, m_bigEndian = false, m_header64 = false, m_compressed = false;
+  bool m_lazy = false;  // base64 left encoded (parseShare)
 };
 
 mesh::VtuShare VtuParser::parseShare(int part, int parts) {
@@ -585,9 +640,10 @@ mesh::VtuShare VtuParser::parseShare(int part, int parts) {
   if (!piece) m_fail("no <Piece> element");
   if (piece.next_sibling("Piece")) m_fail("a file of several pieces is read piece by piece, not in shares");
   PieceEntries p = collect(piece, g);
+  m_lazy = true;
   locate();
-  // Base64 arrays were decoded whole (locate): their bytes must outlive the
-  // rounds below, which would free them after the first.
+  // Base64 arrays with whitespace inside were decoded whole (locate): their
+  // bytes must outlive the rounds below, which would free them after the first.
   std::vector<std::vector<uint8_t>> decoded;
   for (ArrayJob& j : m_jobs) decoded.push_back(std::move(j.owned));
   const size_t np = size_t(p.np), nc = size_t(p.nc);

@@ -15,7 +15,7 @@ namespace tetvr::mesh {
 // What a .vtu's header says about reading it in shares.
 struct VtuLayout {
   int pieces = 0;
-  bool shareable = false;  // every array appended raw (compressed or not)
+  bool shareable = false;  // every array binary: appended (raw or base64) or inline base64, compressed or not
   std::string why;         // why not, when not
 };
 // Parses the header only (the bulk is not touched). Throws InputError.

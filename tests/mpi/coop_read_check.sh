@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # One .vtu read by every rank (docs/parallel.md, "Reading under mpiexec"):
-# each one-piece .vtu with appended data, in each layout (raw; zlib in 4 KiB
-# blocks as VTK writes; tetvr's own one block per array), rendered at 2, 3
+# each one-piece .vtu in each layout (appended raw; zlib in 4 KiB blocks as
+# VTK writes; tetvr's own one block per array; inline base64 as meshio and
+# VTK write, compressed or not), rendered at 2, 3
 # and 4 ranks from shares equals the one-process render (whose reader reads
 # the whole file); with point data, cell data (per cell, and averaged onto
 # the points), several fields, hexahedra native and split, a .pvd series. A truncated file
@@ -44,6 +45,8 @@ same fin_hexahedra "$out/fin_raw.vtu" "2 3 4" --field Density
 same fin_split "$out/fin_raw.vtu" "3" --field Density --split-cells
 same fin_fields "$out/fin_raw.vtu" "2" --field Density,Pressure
 same wing "$out/wing.vtu" "4"
+same meshio_inline "$data/vtk_post_small/post_meshio.vtu" "2 3"  # inline base64 (meshio)
+same vtk_inline_zlib "$data/fea_bracket_kiefer/dataset.vtu" "3"   # inline base64 zlib blocks (VTK)
 # A series of two steps, the same mesh in two layouts: each step read in shares.
 cat >"$out/series.pvd" <<PVD
 <?xml version="1.0"?>

@@ -406,7 +406,7 @@ TEST(VtuShares, EveryShareOfEveryLayout) {
         const std::string path = writeVtuFile(name, {arraysOf(m, big)}, {{300, 500}}, spec);
         const mesh::VtuLayout l = mesh::probeVtu(path);
         EXPECT_EQ(l.pieces, 1);
-        EXPECT_EQ(l.shareable, layout == Layout::AppendedRaw);
+        EXPECT_TRUE(l.shareable) << l.why;  // (ascii arrays are not)
         // (More shares than cells: some are empty.)
         for (int parts : {1, 2, 3, 7, layout == Layout::AppendedRaw && blockSize == 64 ? 600 : 4}) {
           ThreadsEnv env(parts % 2 + 1);
