@@ -441,15 +441,16 @@ TEST(VtuShares, CutOrFlippedFilesGiveAnInputError) {
   // either the share (a flip in a value) or an InputError naming the file,
   // never a crash or another exception.
   const Mesh m = randomMesh(120, 200, 8);
-  for (size_t blockSize : {size_t(0), size_t(256)}) {
-    const std::string path = writeVtuFile("share_cut_" + std::to_string(blockSize) + ".vtu", {arraysOf(m, false)},
-                                          {{120, 200}}, {Layout::AppendedRaw, blockSize});
+  for (const VtuSpec spec : {VtuSpec{Layout::AppendedRaw, 0}, VtuSpec{Layout::AppendedRaw, 256},
+                             VtuSpec{Layout::AppendedBase64, 256}, VtuSpec{Layout::Inline, 0}}) {
+    const std::string path = writeVtuFile("share_cut_" + std::to_string(int(spec.layout)) + "_" + std::to_string(spec.blockSize) + ".vtu",
+                                          {arraysOf(m, false)}, {{120, 200}}, spec);
     std::string text;
     {
       std::ifstream in(path, std::ios::binary);
       text.assign(std::istreambuf_iterator<char>(in), {});
     }
-    const size_t start = text.find("<AppendedData");
+    const size_t start = spec.layout == Layout::Inline ? text.find("<Points") : text.find("<AppendedData");
     std::mt19937 rng(9);
     int errors = 0, reads = 0;
     for (int trial = 0; trial < 80; ++trial) {
