@@ -1,12 +1,32 @@
 #include "partition/kd_tree.hpp"
 
 #include <algorithm>
+#include <cfloat>
 #include <cstring>
 #include <functional>
 #include <type_traits>
 #include <utility>
 
 namespace tetvr::partition {
+namespace {
+// The bounds of nodes, in the nodes' own (finite, checked) floats: plain
+// comparisons the compiler keeps in registers, where Bounds::extend calls
+// fmin and fmax on doubles for each node. The same extremes either way.
+struct FloatBox {
+  float lo[3] = {FLT_MAX, FLT_MAX, FLT_MAX}, hi[3] = {-FLT_MAX, -FLT_MAX, -FLT_MAX};
+  bool any = false;
+  void add(const Node& n) {
+    const float p[3] = {n.x, n.y, n.z};
+    for (int a = 0; a < 3; ++a) lo[a] = p[a] < lo[a] ? p[a] : lo[a], hi[a] = p[a] > hi[a] ? p[a] : hi[a];
+    any = true;
+  }
+  Bounds bounds() const {
+    Bounds b;
+    if (any) b.lo = Vec3(lo[0], lo[1], lo[2]), b.hi = Vec3(hi[0], hi[1], hi[2]);
+    return b;
+  }
+};
+}  // namespace
 
 KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, CellIdRule ids, const SetupThreads& th) {
   if (nregions < 1) throw InputError("regions must be at least 1");
@@ -18,7 +38,7 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, CellIdRule ids,
   std::vector<float> centroid(n * 3);
   std::vector<Bounds> chunkBounds(chunks);  // the root box: the global bounds of all nodes used
   th.forChunks(n, kGrain, [&](size_t k, size_t b, size_t e) {
-    Bounds& local = chunkBounds[k];
+    FloatBox box;
     for (size_t c = b; c < e; ++c) {
       uint32_t v[8];
       const int q = mesh.cellNodes(c, v);
@@ -27,8 +47,9 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, CellIdRule ids,
         for (int i = 0; i < q; ++i) s += (&mesh.nodes[v[i]].x)[a];
         centroid[3 * c + size_t(a)] = float(s / q);
       }
-      for (int i = 0; i < q; ++i) local.extend(Vec3(mesh.nodes[v[i]].x, mesh.nodes[v[i]].y, mesh.nodes[v[i]].z));
+      for (int i = 0; i < q; ++i) box.add(mesh.nodes[v[i]]);
     }
+    chunkBounds[k] = box.bounds();
   });
   Bounds local;
   for (const Bounds& b : chunkBounds)
@@ -73,10 +94,7 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, CellIdRule ids,
     const int axis = reg.level % 3;
     // Local median proposal along the axis.
     auto& mem = members[size_t(r)];
-    // Threads only for big regions: below a million cells a pass takes less
-    // than waking the threads may (a loaded machine); the result is the same.
-    SetupThreads split;
-    if (mem.size() >= (size_t(1) << 20)) split.pool = th.pool;
+    const SetupThreads& split = th;
     double proposal[2] = {0, 0};
     if (!mem.empty()) {
       std::vector<float> vals(mem.size());
@@ -202,18 +220,18 @@ KdTree buildKdTree(TetMesh& mesh, int nregions, Transport& comm, CellIdRule ids,
   th.forChunks(n, kGrain, [&](size_t k, size_t b, size_t e) {
     size_t r = 0;
     while (tree.regions[r].end <= b) ++r;
-    Bounds box;
+    FloatBox box;
     for (size_t i = b; i < e; ++i) {
       while (i >= tree.regions[r].end) {
-        partial[k].push_back({r, box});
-        box = Bounds{};
+        partial[k].push_back({r, box.bounds()});
+        box = FloatBox{};
         ++r;
       }
       uint32_t v[8];
       const int q = mesh.cellNodes(order[i], v);
-      for (int j = 0; j < q; ++j) box.extend(Vec3(mesh.nodes[v[j]].x, mesh.nodes[v[j]].y, mesh.nodes[v[j]].z));
+      for (int j = 0; j < q; ++j) box.add(mesh.nodes[v[j]]);
     }
-    partial[k].push_back({r, box});
+    partial[k].push_back({r, box.bounds()});
   });
   std::vector<double> bnd(8 * R);
   {

@@ -166,8 +166,8 @@ void RendererState::build(const MeshPart& p, const RenderOptions& o, Transport* 
   allOrFail(*t, [&] { checkRunMemory(p, options, *t); });
   // The set-up runs on this rank's threads (its own count: the frames' may
   // be fewer, see startThreads); the result does not depend on how many.
-  pool = std::make_unique<WorkerPool>(options.threads > 0 ? options.threads : defaultThreadCount());
-  partition::SetupThreads th{pool.get(), options.setupProgress};
+  partition::SetupPool setupPool(options.threads > 0 ? options.threads : defaultThreadCount());
+  partition::SetupThreads th{&setupPool, options.setupProgress};
   setup.inputCells = p.tets.count + p.cells.count;
   partition::Assembled a = partition::assemble(p, options.distribution, *t, th, owner);
   double clock = t->wtime();
@@ -225,7 +225,6 @@ void RendererState::startThreads() {
   }
   lanes.clear();
   lanes.resize(size_t(T));
-  if (!pool || pool->size() != T) pool.reset();  // (the set-up's, kept where the count agrees)
   if (parallel) {
     comm::ExchangeOptions eo;
     eo.depth = options.bufferDepthFor(t->size());
@@ -242,7 +241,7 @@ void RendererState::startThreads() {
           [l] { l->merge->release(); });
     }
   }
-  if (!pool) pool = std::make_unique<WorkerPool>(T);
+  pool = std::make_unique<WorkerPool>(T);
   stats::secondsPerTick();  // calibrated once, here rather than in the first frame
   stats::switchCostSeconds();
   setup.threads = T;
