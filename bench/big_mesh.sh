@@ -129,5 +129,5 @@ sft, sseg, sthr = frame(small)
 a, b = ft * thr / seg * 1e9, sft * sthr / sseg * 1e9
 print(f"cost per segment per thread: {a:.0f} ns at {big['cells']} cells, {b:.0f} ns at {small['cells']} cells: {a / b:.2f}x (target <= 1.2)")
 PY
-  [ "${PIECES:-1}" = 1 ] && bash bench/pvtu_memory.sh "$build"
+  if [ "${PIECES:-1}" = 1 ]; then bash bench/pvtu_memory.sh "$build"; fi
 fi
