@@ -173,7 +173,10 @@ inline void overInto(float* front, float r, float g, float b, float a) {
     if (++m_counters.runs > m_counters.peakRuns) m_counters.peakRuns = m_counters.runs;
     target = n;
   }
-  if (k.rgba[4 * target + 3] >= m_opaque && k.zout[target] < h.cutoff) cut(h, k, target);
+  // (A run of no length, an opaque surface fragment alone, hides nothing
+  // yet: the cut would drop the run itself. Segments have length.)
+  if (k.rgba[4 * target + 3] >= m_opaque && k.zout[target] < h.cutoff && k.zin[target] < k.zout[target])
+    cut(h, k, target);
 }
 
 }  // namespace tetvr::render

@@ -226,6 +226,21 @@ TEST(DepthCut, SemiTransparentFragmentsJoinTheMerge) {
     fragments(Plane{Vec3(1, 0, 0), 0.5}, cam, W, H, 0.4f, g, ref);
     compare("box.fragments.faces.ortho", s.mesh, cam, s.tf, W, H, g, ref);
   }
+  {  // an opaque fragment (alpha 1) hides what lies behind it, early termination on
+    const Camera cam = presetCamera("iso", s.bounds, false);
+    FrameGeometry g;
+    test::ReferenceSurfaces ref;
+    fragments(Plane{normalize(Vec3(0.2, 1, 0.4)), 0.7}, cam, W, H, 1.0f, g, ref);
+    fragments(Sphere{Vec3(0.5, 0.5, 0.5), 0.25}, cam, W, H, 0.5f, g, ref);
+    for (double early : {0.999999, 1.0}) {
+      RenderOptions o = options(W, H);
+      o.earlyTermination = early;
+      const Image got = Renderer(s.mesh, o).render(cam, s.tf, g);
+      auto d = test::expectImagesClose(got, test::referenceRender(s.mesh, cam, s.tf, W, H, ref),
+                                       "box.fragments.opaque_fragment", 1e-5, 100.0);
+      std::cout << "box.fragments.opaque_fragment (early termination " << early << "): max " << d.maxAbs << "\n";
+    }
+  }
   {  // in the wing's holes and cells
     const TetMesh m = generateWing(20000);
     const Bounds b = m.bounds();
