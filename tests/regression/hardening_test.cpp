@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -24,7 +25,20 @@ struct CliRun {
   int code;
   std::string out;
   long maxRssKb;  // the child's peak resident set (getrusage of the waited child)
+  // This process's resident set when it forked the child: Linux carries the
+  // forked copy's peak into the child's ru_maxrss across exec, so maxRssKb
+  // may exceed the CLI's own peak by up to this (it grows with the tests run
+  // before in this process).
+  long forkRssKb;
 };
+
+long residentKb() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+  return 0;
+}
 
 // Runs the CLI with `args` (words, no shell) under an alarm of `limit` s
 // (a hang is reported as exit 124, never a stuck test).
@@ -32,6 +46,7 @@ CliRun run(const std::vector<std::string>& args, unsigned limit = 60) {
   static int calls = 0;
   const auto* info = testing::UnitTest::GetInstance()->current_test_info();
   const std::string log = tetvr::test::outputPath(std::string("hardening.") + info->name() + "." + std::to_string(++calls) + ".log");
+  const long forkRss = residentKb();
   const pid_t pid = ::fork();
   if (pid == 0) {
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -53,7 +68,7 @@ CliRun run(const std::vector<std::string>& args, unsigned limit = 60) {
   std::stringstream ss;
   ss << in.rdbuf();
   const int code = WIFEXITED(st) ? WEXITSTATUS(st) : WTERMSIG(st) == SIGALRM ? 124 : 128 + WTERMSIG(st);
-  return {code, ss.str(), ru.ru_maxrss};
+  return {code, ss.str(), ru.ru_maxrss, forkRss};
 }
 
 std::string slurp(const std::string& path) {
@@ -280,7 +295,12 @@ TEST(Hardening, MemoryBoundedOverTenThousandFrames) {
       EXPECT_EQ(j["frames"].size(), size_t(frames));
       EXPECT_EQ(j["frames"].back()["frame"], frames - 1);
       EXPECT_GT(j["peak_memory_bytes_rank0"].get<double>(), 0);
-      EXPECT_NEAR(j["peak_memory_bytes_rank0"].get<double>() / 1024, double(r.maxRssKb), 2048) << "both measure VmHWM";
+      // Both measure VmHWM: the child's, from the fork on, holds the forked
+      // copy of this process as well (no more than its resident set then).
+      const double inner = j["peak_memory_bytes_rank0"].get<double>() / 1024;
+      EXPECT_GE(double(r.maxRssKb), inner - 2048) << "both measure VmHWM";
+      EXPECT_LE(double(r.maxRssKb), std::max(inner, double(r.forkRssKb)) + 2048)
+          << "both measure VmHWM (this process held " << r.forkRssKb << " KB at the fork)";
     }
     return double(r.maxRssKb) * 1024;
   };
