@@ -4,7 +4,7 @@
 #   scripts/install-deps.sh [TARGET...]   (default: build)
 # Targets:
 #   build  the library, the CLI and the tests' C++ (a C++20 compiler, CMake,
-#          Ninja, libpng, zlib, libdeflate, OpenSSL (base64), nlohmann-json, CLI11, pugixml, GoogleTest,
+#          Ninja, libpng, zlib, libdeflate, OpenSSL (base64), nlohmann-json, CLI11, pugixml, Assimp (.stl, .obj), GoogleTest,
 #          Python 3 for the meshes the build derives from data/); with Open
 #          MPI unless NOMPI=1 (cmake -DTETVR_MPI=OFF)
 #   demo   build (make demo renders with the CLI; Python 3 converts the Blunt Fin)
@@ -18,7 +18,7 @@ set -euo pipefail
 pkgs=()
 add() { pkgs+=("$@"); }
 build() {
-  add cmake ninja-build pkg-config g++ make libpng-dev zlib1g-dev libdeflate-dev libssl-dev nlohmann-json3-dev libcli11-dev libpugixml-dev \
+  add cmake ninja-build pkg-config g++ make libpng-dev zlib1g-dev libdeflate-dev libssl-dev nlohmann-json3-dev libcli11-dev libpugixml-dev libassimp-dev \
       libgtest-dev python3
   [ "${NOMPI:-0}" = 1 ] || add libopenmpi-dev openmpi-bin
 }

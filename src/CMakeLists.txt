@@ -3,7 +3,7 @@
 # (tetvr/mpi.hpp), as IceT's core and MPI libraries.
 file(GLOB TETVR_SOURCES CONFIGURE_DEPENDS
   io/*.cpp mesh/*.cpp transfer/*.cpp view/*.cpp partition/*.cpp render/*.cpp
-  comm/*.cpp image/*.cpp stats/*.cpp)
+  comm/*.cpp image/*.cpp stats/*.cpp surface/*.cpp)
 list(REMOVE_ITEM TETVR_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/comm/mpi_transport.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/render/span_kernel.cpp)
 
@@ -51,9 +51,11 @@ find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+# Surface files: .stl and .obj through Assimp (surface/surface_reader.cpp).
+pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
 target_link_libraries(tetvr
   PUBLIC nlohmann_json::nlohmann_json
-  PRIVATE PNG::PNG ZLIB::ZLIB pugixml::pugixml Threads::Threads OpenSSL::Crypto PkgConfig::LIBDEFLATE
+  PRIVATE PNG::PNG ZLIB::ZLIB pugixml::pugixml Threads::Threads OpenSSL::Crypto PkgConfig::LIBDEFLATE PkgConfig::ASSIMP
           $<BUILD_INTERFACE:tetvr_warnings> $<BUILD_INTERFACE:tetvr_fp>)
 set_target_properties(tetvr PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME tetvr)
 add_library(tetvr::tetvr ALIAS tetvr)

@@ -16,10 +16,11 @@ void addGenerate(CLI::App& app) {
   cmd->add_option("--out", *out, "Output .vtu")->required();
   cmd->callback([scene, out, cells] {
     if (*scene != "wing") throw InputError("unknown scene '" + *scene + "' (available: wing)");
-    TetMesh m = generateWing(size_t(*cells));
-    writeVtu(*out, m, true);
+    std::vector<PointTag> tags(1, PointTag{"body", {}});
+    TetMesh m = generateWing(size_t(*cells), &tags[0].values);
+    writeVtu(*out, m, true, tags);
     std::cerr << "tetvr: wrote " << *out << ": " << m.cells.size() << " tets, " << m.nodes.size() << " nodes, field '"
-              << m.field << "' [" << m.scalarMin << ", " << m.scalarMax << "]\n";
+              << m.field << "' [" << m.scalarMin << ", " << m.scalarMax << "], point array 'body' (1 on the bodies' walls)\n";
   });
 }
 

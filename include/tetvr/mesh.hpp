@@ -210,7 +210,12 @@ MeshPart viewAsPart(const TetMesh& mesh);
 // Appends `piece` (its node indices shifted past `into`'s nodes).
 void appendMesh(TetMesh& into, const TetMesh& piece);
 
-// Writes a TetMesh as VTK XML (.vtu, appended raw, optionally zlib-compressed).
-void writeVtu(const std::string& path, const TetMesh& mesh, bool compress = true);
+// Writes a TetMesh as VTK XML (.vtu, appended raw, optionally zlib-compressed);
+// `tags`: further point arrays of one byte per node (the wing's "body").
+struct PointTag {
+  std::string name;
+  std::vector<uint8_t> values;
+};
+void writeVtu(const std::string& path, const TetMesh& mesh, bool compress = true, const std::vector<PointTag>& tags = {});
 
 }  // namespace tetvr

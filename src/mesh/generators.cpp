@@ -152,13 +152,14 @@ TetMesh generateKuhnBox(int n, Vec3 lo, Vec3 hi, double c0, Vec3 g) {
   return m;
 }
 
-TetMesh generateWing(size_t cells) {
+TetMesh generateWing(size_t cells, std::vector<uint8_t>* onBody) {
   if (cells < 1000 || cells > 200000000) throw InputError("generate wing: --cells must lie in [1000, 2e8]");
   const double X0 = -2.0, X1 = 4.5, Y0 = 0.0, Y1 = 3.0, Z0 = -2.0, Z1 = 2.0;
   auto dx = [](double x) { return 1 + peak(x, -0.05, 0.1, 0.04, 18) + peak(x, 0.95, 1.6, 0.06, 10) + peak(x, kXm0, kXm0 + 0.1, 0.03, 12) + peak(x, -0.3, 2.0, 0.5, 3); };
   auto dy = [](double y) { return 1 + peak(y, kSpan - 0.03, kSpan + 0.01, 0.03, 14) + peak(y, kYm - 0.07, kYm + 0.07, 0.03, 14) + peak(y, 0, kSpan, 0.3, 3); };
   auto dz = [](double z) { return 1 + peak(z, -0.07, 0.09, 0.025, 22) + peak(z, kZm - 0.06, kZm + 0.06, 0.02, 16) + peak(z, -0.4, 0.3, 0.3, 3); };
   // Choose the grid so that about `cells` tets remain once the bodies are cut out.
+  std::vector<uint8_t> cutNode;  // nodes of the cells cut out (the last build's)
   auto build = [&](double scale, bool count) -> std::pair<size_t, TetMesh> {
     int nx = std::max(4, int(std::lround(2.0 * scale))), ny = std::max(3, int(std::lround(1.0 * scale))),
         nz = std::max(3, int(std::lround(1.3 * scale)));
@@ -169,6 +170,7 @@ TetMesh generateWing(size_t cells) {
     auto id = [&](int x, int y, int z) { return uint32_t((size_t(z) * size_t(ky) + size_t(y)) * size_t(kx) + size_t(x)); };
     if (!count) {
       m.nodes.resize(size_t(kx) * size_t(ky) * size_t(nz + 1));
+      cutNode.assign(m.nodes.size(), 0);
       for (int z = 0; z <= nz; ++z)
         for (int y = 0; y <= ny; ++y)
           for (int x = 0; x <= nx; ++x)
@@ -186,7 +188,11 @@ TetMesh generateWing(size_t cells) {
               int vx = int(v % uint32_t(kx)), vy = int((v / uint32_t(kx)) % uint32_t(ky)), vz = int(v / uint32_t(kx * ky));
               px += xs[size_t(vx)], py += ys[size_t(vy)], pz += zs[size_t(vz)];
             }
-            if (insideBodies(px / 4, py / 4, pz / 4)) return;
+            if (insideBodies(px / 4, py / 4, pz / 4)) {
+              if (!count)
+                for (uint32_t v : cell.v) cutNode[v] = 1;
+              return;
+            }
             ++kept;
             if (!count) m.cells.push_back(cell);
           });
@@ -211,6 +217,11 @@ TetMesh generateWing(size_t cells) {
       v = remap[v];
     }
   m.nodes = std::move(nodes);
+  if (onBody) {
+    onBody->assign(m.nodes.size(), 0);
+    for (size_t i = 0; i < remap.size(); ++i)
+      if (remap[i] != UINT32_MAX) (*onBody)[remap[i]] = cutNode[i];
+  }
   m.field = "mach";
   finish(m);
   return m;

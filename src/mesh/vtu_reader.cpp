@@ -61,7 +61,9 @@ struct PieceEntries {
 
 class VtuParser {
  public:
-  explicit VtuParser(const std::string& path) : m_fail{path}, m_path(path) {}
+  // `polyData`: a .vtp, its <Polys> as the cells (VTK_POLYGON each; surface/vtp_polys.hpp).
+  explicit VtuParser(const std::string& path, bool polyData = false)
+      : m_fail{path}, m_path(path), m_polyData(polyData), m_kind(polyData ? "PolyData" : "UnstructuredGrid") {}
 
   // Pieces [first, first + count) only (count < 0: all); `pieces` gets how many the file has.
   UnstructuredGrid parse(int first = 0, int count = -1, int* pieces = nullptr) {
@@ -71,8 +73,8 @@ class VtuParser {
     parseHeader(doc);
     auto root = doc.child("VTKFile");
     if (!root) m_fail("no <VTKFile> element");
-    if (std::string(root.attribute("type").value()) != "UnstructuredGrid")
-      m_fail("VTKFile type '" + std::string(root.attribute("type").value()) + "' is not UnstructuredGrid");
+    if (std::string(root.attribute("type").value()) != m_kind)
+      m_fail("VTKFile type '" + std::string(root.attribute("type").value()) + "' is not " + m_kind);
     m_bigEndian = std::string(root.attribute("byte_order").value()) == "BigEndian";
     std::string ht = root.attribute("header_type").value();
     m_header64 = ht == "UInt64";
@@ -84,8 +86,8 @@ class VtuParser {
 
     UnstructuredGrid g;
     g.source = m_path;
-    auto grid = root.child("UnstructuredGrid");
-    if (!grid) m_fail("no <UnstructuredGrid> element");
+    auto grid = root.child(m_kind.c_str());
+    if (!grid) m_fail("no <" + m_kind + "> element");
     int n = 0;
     std::vector<PieceEntries> chosen;
     for (auto piece : grid.children("Piece")) {
@@ -148,24 +150,28 @@ class VtuParser {
   PieceEntries collect(pugi::xml_node piece, UnstructuredGrid& g) {
     PieceEntries p;
     p.np = piece.attribute("NumberOfPoints").as_llong(-1);
-    p.nc = piece.attribute("NumberOfCells").as_llong(-1);
-    if (p.np < 0 || p.nc < 0) m_fail("Piece lacks NumberOfPoints or NumberOfCells");
+    p.nc = piece.attribute(m_polyData ? "NumberOfPolys" : "NumberOfCells").as_llong(m_polyData ? 0 : -1);
+    if (p.np < 0 || p.nc < 0) m_fail(std::string("Piece lacks NumberOfPoints or ") + (m_polyData ? "has a negative NumberOfPolys" : "NumberOfCells"));
+    if (m_polyData && piece.attribute("NumberOfStrips").as_llong(0) != 0)
+      m_fail("triangle strips are not supported (ParaView's Triangulate filter turns them into polygons)");
     auto pts = piece.child("Points").child("DataArray");
     if (p.np > 0 && !pts) m_fail("Piece has no <Points><DataArray>");
     if (p.np > 0) p.points = add(pts, "Points", ValueSink::Kind::Double);
     pugi::xml_node conn, offs, types;
-    for (auto a : piece.child("Cells").children("DataArray")) {
+    const char* cells = m_polyData ? "Polys" : "Cells";
+    for (auto a : piece.child(cells).children("DataArray")) {
       std::string n = a.attribute("Name").value();
       if (n == "connectivity") conn = a;
       else if (n == "offsets") offs = a;
       else if (n == "types") types = a;
     }
-    if (p.nc > 0 && (!conn || !offs || !types)) m_fail("<Cells> needs connectivity, offsets and types arrays");
+    if (p.nc > 0 && m_polyData && (!conn || !offs)) m_fail("<Polys> needs connectivity and offsets arrays");
+    if (p.nc > 0 && !m_polyData && (!conn || !offs || !types)) m_fail("<Cells> needs connectivity, offsets and types arrays");
     if (p.nc > 0) {  // in the file's order: the first bad one is the one reported
-      for (auto a : piece.child("Cells").children("DataArray")) {
+      for (auto a : piece.child(cells).children("DataArray")) {
         if (a == conn) p.connectivity = add(conn, "connectivity", ValueSink::Kind::Int64);
         else if (a == offs) p.offsets = add(offs, "offsets", ValueSink::Kind::Int64);
-        else if (a == types) p.types = add(types, "types", ValueSink::Kind::Byte);
+        else if (a == types && !m_polyData) p.types = add(types, "types", ValueSink::Kind::Byte);
       }
     }
     auto data = [&](pugi::xml_node node, std::vector<DataArray>& arrays, auto& out, const char* where) {
@@ -434,7 +440,7 @@ class VtuParser {
     for (auto& p : pieces) {
       if (p.points >= 0) need(m_jobs[size_t(p.points)], size_t(p.np) * 3);
       if (p.nc > 0) {
-        need(m_jobs[size_t(p.types)], size_t(p.nc));
+        if (p.types >= 0) need(m_jobs[size_t(p.types)], size_t(p.nc));
         offs += m_jobs[size_t(p.offsets)].source.values;
         conn += m_jobs[size_t(p.connectivity)].source.values;
       }
@@ -466,7 +472,8 @@ class VtuParser {
       };
       if (p.points >= 0) sink(p.points, g.points.data() + 3 * pointAt, 3 * size_t(p.np));
       if (p.nc > 0) {
-        sink(p.types, g.types.data() + cellAt, size_t(p.nc));
+        if (p.types >= 0) sink(p.types, g.types.data() + cellAt, size_t(p.nc));
+        else std::fill_n(g.types.data() + cellAt, size_t(p.nc), uint8_t(CellType::Polygon));
         const size_t no = m_jobs[size_t(p.offsets)].source.values, nk = m_jobs[size_t(p.connectivity)].source.values;
         p.offsetValues = no;
         p.connectivityValues = nk;
@@ -539,6 +546,8 @@ class VtuParser {
   std::vector<Entry> m_entries;
   std::vector<ArrayJob> m_jobs;
   bool m_appendedRaw = false, m_bigEndian = false, m_header64 = false, m_compressed = false;
+  bool m_polyData = false;
+  std::string m_kind;
 };
 
 }  // namespace
@@ -548,6 +557,14 @@ UnstructuredGrid readVtu(const std::string& path) {
   g.validate();
   return g;
 }
+
+namespace mesh {
+UnstructuredGrid readPolyDataGrid(const std::string& path) {
+  UnstructuredGrid g = VtuParser(path, true).parse();
+  g.validate();
+  return g;
+}
+}  // namespace mesh
 
 UnstructuredGrid readVtuPieces(const std::string& path, int first, int count, int* pieces) {
   UnstructuredGrid g = VtuParser(path).parse(first, count, pieces);

@@ -94,7 +94,7 @@ class VtuWriter {
 
 }  // namespace
 
-void writeVtu(const std::string& path, const TetMesh& mesh, bool compress) {
+void writeVtu(const std::string& path, const TetMesh& mesh, bool compress, const std::vector<PointTag>& tags) {
   size_t np = mesh.nodes.size(), nc = mesh.cells.size();
   std::vector<float> pts(np * 3), sc(np);
   for (size_t i = 0; i < np; ++i) {
@@ -126,6 +126,10 @@ void writeVtu(const std::string& path, const TetMesh& mesh, bool compress) {
   w.add("Cells", "UInt8", "types", 1, types);
   if (mesh.cellScalars.empty()) w.add("PointData", "Float32", name, 1, sc);
   else w.add("CellData", "Float32", name, 1, mesh.cellScalars);
+  for (const PointTag& t : tags) {
+    if (t.values.size() != np) throw InputError("writeVtu: point array '" + t.name + "' has " + std::to_string(t.values.size()) + " values for " + std::to_string(np) + " nodes");
+    w.add("PointData", "UInt8", t.name, 1, t.values);
+  }
   w.write(path, np, nc, compress, mesh.cellScalars.empty() ? " Scalars=\"" + xmlAttribute(name) + "\"" : "");
 }
 
