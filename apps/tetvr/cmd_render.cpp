@@ -14,6 +14,7 @@
 
 #include "cli_world.hpp"
 #include "commands.hpp"
+#include "surface_options.hpp"
 #include "tetvr/mesh_share.hpp"
 #include "tetvr/output_guard.hpp"
 #include "tetvr/renderer.hpp"
@@ -124,6 +125,7 @@ void addRender(CLI::App& app) {
     double zoom = 1.0, early = 0.999999;
     bool parallel = false, mergePoints = false, splitCells = false, tfRescale = false, table = true, cellToPoint = false, legend = false;
     int regions = 64, depth = -1, buffers = 2, poll = 16, sync = 1000, orbit = 0, threads = 0, bandRows = 0;
+    SurfaceOptions surfaces;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("mesh", o->meshes,
@@ -182,6 +184,7 @@ void addRender(CLI::App& app) {
                   "Span kernels' instruction set: auto, scalar, sse2, avx2, avx512 (the same image on every one)")
       ->capture_default_str();
   cmd->add_option("--band-rows", o->bandRows, "Image rows per thread band (default: about 8 bands per thread, 4-64 rows)");
+  o->surfaces.addTo(cmd);
   cmd->add_flag("!--no-table", o->table, "Do not print the per-component time table at the end");
   cmd->callback([o] {
     Transport& world = cli::world();
@@ -213,6 +216,7 @@ void addRender(CLI::App& app) {
       if (!o->colorIn.empty() && o->depthIn.empty()) throw InputError("--color-in needs --depth-in");
       if (!(o->depthOutOpacity > 0 && o->depthOutOpacity <= 1))
         throw InputError("--depth-out-opacity " + std::to_string(o->depthOutOpacity) + ": expected in (0, 1]");
+      o->surfaces.parse();
       views = splitList(o->view);
       if (o->camera.empty()) {
         if (views.empty()) throw InputError("--view '" + o->view + "': no view given");
@@ -239,6 +243,7 @@ void addRender(CLI::App& app) {
         if (!o->camera.empty()) in.push_back(o->camera);
         if (!o->depthIn.empty()) in.push_back(o->depthIn);
         if (!o->colorIn.empty()) in.push_back(o->colorIn);
+        for (const auto& f : o->surfaces.inputFiles()) in.push_back(f);
         guard = std::make_unique<OutputGuard>(in);
         const double frames = double(steps.size()) * double(fields.size()) *
                               double(o->orbit > 0 ? size_t(o->orbit) : o->camera.empty() ? views.size() : 1);
@@ -262,9 +267,10 @@ void addRender(CLI::App& app) {
 
     ReadOptions rd;
     rd.tetrahedralize = TetrahedralizeOptions{fields[0], o->mergePoints, o->cellToPoint};
-    rd.keepGrids = fields.size() > 1;
+    rd.keepGrids = fields.size() > 1 || o->surfaces.needsGrids();
     SeriesReader series(rd, world);
     MeshShare share = series.read(steps[0], qs.empty() ? std::string() : qs[0]);
+    if (!o->surfaces.empty()) o->surfaces.build(share, rd.tetrahedralize, world);
     if (root) {
       if (share.report.fieldFromCells)
         std::cerr << "tetvr: note: cell array '" << share.report.field << "' rendered "
@@ -279,7 +285,7 @@ void addRender(CLI::App& app) {
     auto renderer = std::make_unique<Renderer>(share.part(), ropt, &world);
     const SetupStats setup = renderer->setupStats();
     if (root && !setup.threadNote.empty()) std::cerr << "tetvr: note: " << setup.threadNote << "\n";
-    if (!rd.keepGrids) share = MeshShare{};  // the renderer holds what it needs
+    if (fields.size() <= 1) share = MeshShare{};  // the renderer holds what it needs
     const Bounds b = renderer->bounds();
 
     Camera base;
@@ -332,10 +338,11 @@ void addRender(CLI::App& app) {
         double t0 = world.wtime();
         share = series.read(steps[s], qs.empty() ? std::string() : qs[s]);  // the same mesh, the first step's field
         tRead = world.wtime() - t0;
+        if (!o->surfaces.empty()) o->surfaces.build(share, rd.tetrahedralize, world);  // (an isosurface follows the step)
         t0 = world.wtime();
         renderer->setScalars(share.part());
         tSet = world.wtime() - t0;
-        if (!rd.keepGrids) share = MeshShare{};
+        if (fields.size() <= 1) share = MeshShare{};
       }
       for (size_t fi = 0; fi < fields.size(); ++fi) {
         if (fi > 0) {  // another field of the same mesh
@@ -357,7 +364,8 @@ void addRender(CLI::App& app) {
           const Camera cam = cameraAt(c);
           FrameStats st;
           if (frame == 1) failAt("frame", world);
-          Image img = renderer->render(cam, tf, geometry, &st);
+          Image img = renderer->render(
+              cam, tf, o->surfaces.empty() ? geometry : o->surfaces.frame(cam, ropt.width, ropt.height, ropt.threads, geometry), &st);
           rec.addFrame(world, st, {{"camera", cam.toJson()}, {"step", s}, {"field", renderer->field()}});
           // A write that fails on rank 0 ends every rank (none waits for the next frame).
           rootOrFail(world, [&] {
