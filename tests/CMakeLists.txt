@@ -214,6 +214,12 @@ add_test(NAME mpi.killed_rank
                  ${TETVR_DATA_DIR}/vtk_post_small/post.vtk)
 set_tests_properties(mpi.killed_rank PROPERTIES LABELS mpi TIMEOUT 60 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2
                      RUN_SERIAL TRUE PASS_REGULAR_EXPRESSION "killed_rank: passed")
+# Surfaces under mpiexec: each rank's boundary and isosurface of its pieces give the single-rank image.
+add_test(NAME mpi.surfaces
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/surface_check.sh $<TARGET_FILE:tetvr_cli> ${MPIEXEC_EXECUTABLE}
+                 ${TETVR_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/output/surfaces)
+set_tests_properties(mpi.surfaces PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT "${TETVR_MPI_ENV}" PROCESSORS 2
+                     PASS_REGULAR_EXPRESSION "surface_check: all passed")
 # Threads under mpiexec: the same image bit for bit for any thread count.
 add_test(NAME mpi.threads
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/threads_check.sh $<TARGET_FILE:tetvr_cli> ${MPIEXEC_EXECUTABLE}
