@@ -185,6 +185,8 @@ void SurfaceOptions::build(const MeshShare& share, const TetrahedralizeOptions& 
     summary << (i ? ", " : "") << "'" << s.text << "' " << n[0] << " triangles";
     if (n[0] == 0 && world.rank() == 0) std::cerr << "tetvr: note: " << what << " has no triangles\n";
   }
+  // Said once (a series rebuilds them every step).
+  if (m_summary.empty() && world.rank() == 0) std::cerr << "tetvr: surfaces: " << summary.str() << "\n";
   m_summary = summary.str();
 }
 

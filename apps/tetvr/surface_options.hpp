@@ -46,7 +46,7 @@ class SurfaceOptions {
   // layer: each pixel keeps the nearer of the two; its fragments, its
   // depth-out setting).
   FrameGeometry frame(const Camera& camera, int width, int height, int threads, const FrameGeometry& base) const;
-  // Per surface, its triangles over the ranks (after build; for the note).
+  // Per surface, its triangles over the ranks (after build; rank 0 says it once).
   std::string summary() const { return m_summary; }
 
  private:
