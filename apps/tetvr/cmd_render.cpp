@@ -15,6 +15,7 @@
 #include "cli_world.hpp"
 #include "commands.hpp"
 #include "progress_line.hpp"
+#include "surface_options.hpp"
 #include "tetvr/mesh_share.hpp"
 #include "tetvr/output_guard.hpp"
 #include "tetvr/renderer.hpp"
@@ -125,6 +126,7 @@ void addRender(CLI::App& app) {
     double zoom = 1.0, early = 0.999999;
     bool parallel = false, mergePoints = false, splitCells = false, tfRescale = false, table = true, cellToPoint = false, legend = false;
     int regions = 64, depth = -1, buffers = 2, poll = 16, sync = 1000, orbit = 0, threads = 0, bandRows = 0;
+    SurfaceOptions surfaces;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("mesh", o->meshes,
@@ -183,6 +185,7 @@ void addRender(CLI::App& app) {
                   "Span kernels' instruction set: auto, scalar, sse2, avx2, avx512 (the same image on every one)")
       ->capture_default_str();
   cmd->add_option("--band-rows", o->bandRows, "Image rows per thread band (default: about 8 bands per thread, 4-64 rows)");
+  o->surfaces.addTo(cmd);
   cmd->add_flag("!--no-table", o->table, "Do not print the per-component time table at the end");
   cmd->callback([o] {
     Transport& world = cli::world();
@@ -214,6 +217,7 @@ void addRender(CLI::App& app) {
       if (!o->colorIn.empty() && o->depthIn.empty()) throw InputError("--color-in needs --depth-in");
       if (!(o->depthOutOpacity > 0 && o->depthOutOpacity <= 1))
         throw InputError("--depth-out-opacity " + std::to_string(o->depthOutOpacity) + ": expected in (0, 1]");
+      o->surfaces.parse();
       views = splitList(o->view);
       if (o->camera.empty()) {
         if (views.empty()) throw InputError("--view '" + o->view + "': no view given");
@@ -240,6 +244,7 @@ void addRender(CLI::App& app) {
         if (!o->camera.empty()) in.push_back(o->camera);
         if (!o->depthIn.empty()) in.push_back(o->depthIn);
         if (!o->colorIn.empty()) in.push_back(o->colorIn);
+        for (const auto& f : o->surfaces.inputFiles()) in.push_back(f);
         guard = std::make_unique<OutputGuard>(in);
         const double frames = double(steps.size()) * double(fields.size()) *
                               double(o->orbit > 0 ? size_t(o->orbit) : o->camera.empty() ? views.size() : 1);
@@ -263,7 +268,7 @@ void addRender(CLI::App& app) {
 
     ReadOptions rd;
     rd.tetrahedralize = TetrahedralizeOptions{fields[0], o->mergePoints, o->cellToPoint};
-    rd.keepGrids = fields.size() > 1;
+    rd.keepGrids = fields.size() > 1 || o->surfaces.needsGrids();
     SeriesReader series(rd, world);
     // Reading and set-up of a big mesh take a while: a progress line on a
     // terminal (rank 0), and their times and peaks in the stats.
@@ -284,6 +289,7 @@ void addRender(CLI::App& app) {
       std::snprintf(line, sizeof line, "tetvr: read %llu cells in %.1f s", (unsigned long long)readCells, readSeconds);
       progress.finish(line);
     }
+    if (!o->surfaces.empty()) o->surfaces.build(share, rd.tetrahedralize, world);
     if (root) {
       if (!share.note.empty()) std::cerr << "tetvr: warning: " << share.note << "\n";
       if (share.report.fieldFromCells)
@@ -313,6 +319,7 @@ void addRender(CLI::App& app) {
       progress.finish(line);
     }
     if (root && !setup.threadNote.empty()) std::cerr << "tetvr: note: " << setup.threadNote << "\n";
+    if (rd.keepGrids && fields.size() <= 1) share = MeshShare{};  // the renderer holds what it needs
     const Bounds b = renderer->bounds();
 
     Camera base;
@@ -366,10 +373,11 @@ void addRender(CLI::App& app) {
         double t0 = world.wtime();
         share = series.read(steps[s], qs.empty() ? std::string() : qs[s]);  // the same mesh, the first step's field
         tRead = world.wtime() - t0;
+        if (!o->surfaces.empty()) o->surfaces.build(share, rd.tetrahedralize, world);  // (an isosurface follows the step)
         t0 = world.wtime();
         renderer->setScalars(share.part());
         tSet = world.wtime() - t0;
-        if (!rd.keepGrids) share = MeshShare{};
+        if (fields.size() <= 1) share = MeshShare{};
       }
       for (size_t fi = 0; fi < fields.size(); ++fi) {
         if (fi > 0) {  // another field of the same mesh
@@ -391,7 +399,8 @@ void addRender(CLI::App& app) {
           const Camera cam = cameraAt(c);
           FrameStats st;
           if (frame == 1) failAt("frame", world);
-          Image img = renderer->render(cam, tf, geometry, &st);
+          Image img = renderer->render(
+              cam, tf, o->surfaces.empty() ? geometry : o->surfaces.frame(cam, ropt.width, ropt.height, ropt.threads, geometry), &st);
           if (frame == 0) framePeak = stagePeakBytes();
           rec.addFrame(world, st, {{"camera", cam.toJson()}, {"step", s}, {"field", renderer->field()}});
           // A write that fails on rank 0 ends every rank (none waits for the next frame).
