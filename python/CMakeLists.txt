@@ -9,7 +9,7 @@ find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module ${SKB
 execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
                 OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
 find_package(nanobind CONFIG REQUIRED)
-nanobind_add_module(_tetvr NB_STATIC STABLE_ABI src/module.cpp)
+nanobind_add_module(_tetvr NB_STATIC STABLE_ABI src/module.cpp src/geometry.cpp src/surfaces.cpp)
 target_link_libraries(_tetvr PRIVATE tetvr)
 # mpi4py communicators only where MPI was found (tetvr_mpi is built then):
 # without it the module builds and `Renderer(comm=...)` says there is no MPI.

@@ -37,12 +37,16 @@
 #include "tetvr/renderer.hpp"
 #include "tetvr/stats.hpp"
 #include "tetvr/transfer.hpp"
+#include "geometry.hpp"
+#include "surfaces.hpp"
+#include "tet_mesh.hpp"
 #if TETVR_PY_MPI
 #include "tetvr/mpi.hpp"
 #endif
 
 namespace nb = nanobind;
 using namespace tetvr;
+using tetvr::py::PyTetMesh;
 
 namespace {
 
@@ -158,20 +162,6 @@ std::vector<int64_t> integersOf(const StridedArray& a, const std::string& what) 
 // The mesh as the library holds it before tetrahedralization (any cells, every array).
 struct PyGrid {
   UnstructuredGrid grid;
-};
-// The renderer's mesh for one field.
-struct PyTetMesh {
-  TetMesh mesh;
-  TetrahedralizeReport report;
-  Bounds usedBounds() const {  // the nodes the cells use: what the renderer's bounds are
-    Bounds b;
-    for (size_t c = 0; c < mesh.cells.size(); ++c) {
-      uint32_t v[8];
-      const int n = mesh.cellNodes(c, v);
-      for (int k = 0; k < n; ++k) b.extend(Vec3(mesh.nodes[v[k]].x, mesh.nodes[v[k]].y, mesh.nodes[v[k]].z));
-    }
-    return b;
-  }
 };
 
 std::array<double, 6> boundsOf(const Bounds& b) { return {b.lo.x, b.hi.x, b.lo.y, b.hi.y, b.lo.z, b.hi.z}; }
@@ -392,34 +382,53 @@ struct PyRenderer {
 
   // One frame of width x height (0 x 0: the current size). Collective; over
   // several ranks every rank must pass the same camera, TF, size and field.
+  // `geometry` (None or a dict, see geometry.hpp): what the frame composites
+  // with its volume; each rank passes its own, the depth-out threshold must agree.
   nb::object render(const std::string& cameraJson, const std::string& tfJson, int width, int height,
-                    const std::string& error) {
+                    const std::string& error, const nb::object& geometry) {
     auto held = lock();
     Camera cam;
     TransferFunction tf;
+    FrameGeometry fg;
+    std::vector<StyledSurface> styled;  // tetvr's own surfaces, rasterised for this frame
+    if (width == 0 && height == 0) width = renderer->options().width, height = renderer->options().height;
     checkedOnEveryRank(shared(), [&] {
       if (!error.empty()) throw InputError(error);
       cam = parseCamera(cameraJson, "camera");
       tf = parseTransferFunction(tfJson, "tf");
+      if (!geometry.is_none()) {
+        fg = py::frameGeometryOf(nb::cast<nb::dict>(geometry), cam, width, height);
+        styled = py::styledSurfacesOf(nb::cast<nb::dict>(geometry));
+      }
     });
+    const bool withGeometry = !geometry.is_none();
     Image img;
     interruptible([&] {
-      if (width == 0 && height == 0) width = renderer->options().width, height = renderer->options().height;
       Transport& t = transport ? *transport : serial;
       if (t.size() > 1)
         agreeOrFail(t, "render",
                     {{"the image size", std::to_string(width) + "x" + std::to_string(height)},
                      {"the camera", cam.toJson().dump()}, {"the transfer function", tf.toJson().dump()},
-                     {"the field", renderer->field(), true}});
-      allOrFail(t, [&] { renderer->setImageSize(width, height); });
+                     {"the field", renderer->field(), true},
+                     {"the depth_out threshold", std::to_string(fg.depthOutOpacity)}});
+      allOrFail(t, [&] {
+        renderer->setImageSize(width, height);
+        if (!styled.empty())
+          py::mergeGeometry(fg, rasterizeSurfaces(styled, cam, width, height, renderer->setupStats().threads));
+      });
       FrameStats st;
-      img = renderer->render(cam, tf, &st);
+      img = withGeometry ? renderer->render(cam, tf, fg, &st) : renderer->render(cam, tf, &st);
       StatsRecorder rec;
       rec.addFrame(t, st, {{"camera", cam.toJson()}, {"field", renderer->field()}});
       stats = t.rank() == 0 ? rec.json({})["frames"].back().dump() : frameStatsJson(st, t.rank()).dump();
     });
     if (img.rgba.empty()) return nb::none();
-    return nb::cast(arrayOf<float>(std::move(img.rgba), {size_t(img.height), size_t(img.width), 4}));
+    const size_t h = size_t(img.height), w = size_t(img.width);
+    nb::object rgba = nb::cast(arrayOf<float>(std::move(img.rgba), {h, w, 4}));
+    if (fg.depthOutOpacity > 0 && img.depth.size() != h * w)
+      throw std::runtime_error("render: the frame has no depth image (a defect: depth_out was asked for)");
+    if (fg.depthOutOpacity > 0) return nb::make_tuple(rgba, nb::cast(arrayOf<float>(std::move(img.depth), {h, w})));
+    return rgba;
   }
 
   void setScalars(const PyTetMesh* mesh, const nb::dict& arrays, const std::string& error) {
@@ -638,11 +647,13 @@ NB_MODULE(_tetvr, m) {
         return arrayOf<float>(std::move(v), {n});
       });
 
+  py::bindSurfaces(m);
+
   nb::class_<PyRenderer>(m, "Renderer")
       .def(nb::init<const PyTetMesh*, const nb::dict&, const nb::dict&, int64_t, const std::string&>(),
            nb::arg("mesh").none(), nb::arg("arrays"), nb::arg("options"), nb::arg("comm"), nb::arg("error") = "")
       .def("render", &PyRenderer::render, nb::arg("camera"), nb::arg("tf"), nb::arg("width") = 0,
-           nb::arg("height") = 0, nb::arg("error") = "")
+           nb::arg("height") = 0, nb::arg("error") = "", nb::arg("geometry").none() = nb::none())
       .def("set_scalars", &PyRenderer::setScalars, nb::arg("mesh").none(), nb::arg("arrays"), nb::arg("error") = "")
       .def_prop_ro("bounds", [](PyRenderer& r) { auto l = r.lock(); return boundsOf(r.renderer->bounds()); })
       .def_prop_ro("scalar_range",

@@ -1,6 +1,8 @@
 """Under mpiexec -n 3: tetvr.Renderer on mpi4py's COMM_WORLD and on a split
 sub-communicator, each image equal to the one-process image (within 1e-6:
-the k-d tree's cuts depend on the rank count). Prints 'mpi_check: all passed'."""
+the k-d tree's cuts depend on the rank count), and a frame with an opaque layer
+and tetvr's semi-transparent boundary given on rank 0 alone, with depth_out, as
+on one process. Prints 'mpi_check: all passed'."""
 import os
 import sys
 
@@ -47,6 +49,29 @@ for v in views:
         check(len(r.stats["ranks"]) == P, "stats of every rank on rank 0")
     else:
         check(img is None, "the image only on rank 0")
+
+# Geometry (issue 24): an opaque layer given on rank 0 only, and tetvr's own semi-transparent boundary
+# drawn by rank 0: the frame takes the nearest surface over the ranks and every rank's fragments.
+cam = r.camera("iso")
+h, w = 48, 64
+depth = np.full((h, w), np.inf, np.float32)
+depth[8:40, 16:48] = np.linalg.norm(np.subtract(cam.position, cam.focal_point))  # through the middle
+color = np.zeros((h, w, 4), np.float32)
+color[..., :] = (0.25, 0.5, 0.75, 1.0)
+wall = tetvr.Surface.boundary(mesh)
+one = tetvr.Renderer(mesh, field="Pressure", size=(64, 48), threads=1)
+want_img, want_depth = one.render(camera=cam, depth_in=depth, color_in=color, depth_out=0.5,
+                                  surfaces=[(wall, {"opacity": 0.4})])
+got = r.render(camera=cam, depth_in=depth if me == 0 else None, color_in=color if me == 0 else None, depth_out=0.5,
+               surfaces=[(wall, {"opacity": 0.4})] if me == 0 else None)
+if me == 0:
+    img, d = got
+    check(np.abs(img - want_img).max() <= 1e-6, f"world, geometry on rank 0: {np.abs(img - want_img).max()}")
+    fin = np.isfinite(want_depth)
+    check((np.isfinite(d) == fin).all() and np.allclose(d[fin], want_depth[fin], rtol=1e-5, atol=1e-6),
+          "world, depth_out as on one process")
+else:
+    check(got is None, "the image only on rank 0 (with depth_out too)")
 
 # A split: even ranks and odd ranks, each rank its own slab of cells (no ids:
 # interface points are matched by their exact coordinates), two threads each.

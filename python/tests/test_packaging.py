@@ -21,5 +21,5 @@ def test_stubs_ship_with_the_module():
     assert os.path.exists(os.path.join(pkg, "py.typed")), "no py.typed marker in the installed package"
     assert os.path.exists(stub), "no _tetvr.pyi in the installed package"
     text = open(stub).read()
-    for name in ("class Renderer", "def render(", "class Grid", "def set_scalars("):
+    for name in ("class Renderer", "def render(", "class Grid", "def set_scalars(", "class Surface"):
         assert name in text, f"{name} missing from the stubs"

@@ -19,10 +19,11 @@ from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
-from . import _tetvr
+from . import _geometry, _tetvr
 
 __version__ = _tetvr.version
-__all__ = ["Mesh", "Renderer", "Camera", "Image", "read", "render", "to_png", "transfer_function", "default_threads"]
+__all__ = ["Mesh", "Renderer", "Camera", "Image", "Surface", "read", "render", "to_png", "transfer_function",
+           "default_threads", "surfaces_from_cli"]
 
 # VTK cell type ids of the cell kinds meshio and PyVista name.
 _MESHIO_TYPES = {
@@ -558,12 +559,29 @@ class Renderer:
         return Camera.preset(view, self, parallel, w / h)
 
     def render(self, camera=None, tf=None, size=None, view: str = "iso", parallel: bool = False,
-               tf_rescale: bool = False) -> Optional[Image]:
-        """One frame. camera: a Camera, a dict (VTK conventions) or None (the `view` preset)."""
-        with self._lock:
-            return self._render(camera, tf, size, view, parallel, tf_rescale)
+               tf_rescale: bool = False, *, depth_in=None, color_in=None, zbuffer=None, clipping_range=None,
+               depth_out=None, surfaces=None):
+        """One frame. camera: a Camera, a dict (VTK conventions) or None (the `view` preset).
 
-    def _render(self, camera, tf, size, view, parallel, tf_rescale):
+        Opaque surfaces (another renderer's, e.g. PyVista's: see tetvr.pyvista) stop each ray:
+        ``depth_in`` (H, W) distances along the rays (from the eye; from the camera plane for a
+        parallel camera; inf: no surface), or ``zbuffer`` (H, W) a VTK/OpenGL window z-buffer in
+        [0, 1] with ``clipping_range=(near, far)`` of the camera it was drawn with; ``color_in``
+        (H, W, 4) their premultiplied RGBA (default opaque black). Rows start at the top, as the
+        image's. The volume in front is composited over the surfaces' colour.
+        ``depth_out=t`` (an opacity in (0, 1], True: 0.5) returns ``(image, depth)``: depth (H, W)
+        float32, the distance along each ray where the accumulated opacity first reaches t (inf:
+        never). ``surfaces``: tetvr.Surface objects or (Surface, style) pairs (style: color, opacity,
+        ambient, diffuse) that tetvr rasterises for this camera: opaque ones stop the rays (the
+        nearer of them and depth_in wins), semi-transparent ones join the merge at their depths.
+        Over MPI each rank passes its own surfaces (the nearest wins), and the same t.
+        """
+        with self._lock:
+            return self._render(camera, tf, size, view, parallel, tf_rescale,
+                                dict(depth_in=depth_in, color_in=color_in, zbuffer=zbuffer,
+                                     clipping_range=clipping_range, depth_out=depth_out, surfaces=surfaces))
+
+    def _render(self, camera, tf, size, view, parallel, tf_rescale, geometry=None):
         try:
             w, h = (0, 0) if size is None else _size(size)
             if camera is None:
@@ -577,16 +595,21 @@ class Renderer:
             b = self.bounds
             diag = float(np.sqrt((b[1] - b[0]) ** 2 + (b[3] - b[2]) ** 2 + (b[5] - b[4]) ** 2))
             tfd = transfer_function(tf, self.scalar_range, diag, tf_rescale)
+            geo = _geometry.frame_geometry((w, h) if size is not None else self.size, cam.parallel_projection,
+                                           **(geometry or {}))
         except Exception as e:
             if self._distributed:
                 _share_failure(lambda msg: self._core.render("", "", 0, 0, msg), e)
             raise
-        out = self._core.render(cam.to_json(), json.dumps(tfd), w, h)
+        out = self._core.render(cam.to_json(), json.dumps(tfd), w, h, "", geo)
         if out is None:
             return None
+        depth = None
+        if isinstance(out, tuple):
+            out, depth = out
         img = out.view(Image)
         img.background = tuple(tfd.get("background", (1.0, 1.0, 1.0)))
-        return img
+        return img if depth is None else (img, depth)
 
     def set_scalars(self, values=None, field: Optional[str] = None, mesh: Optional[Mesh] = None):
         """New values for the same cells (a time step): a point (or cell) array of this rank's part,
@@ -633,15 +656,20 @@ def _size(size):
 
 def render(mesh: Mesh, field: Optional[str] = None, view: str = "iso", size=(512, 512), parallel: bool = False,
            tf=None, camera=None, threads: Optional[int] = None, zoom: float = 1.0, tf_rescale: bool = False,
-           merge_points: bool = False, cell_to_point: bool = False, **options) -> Image:
+           merge_points: bool = False, cell_to_point: bool = False, *, depth_in=None, color_in=None, zbuffer=None,
+           clipping_range=None, depth_out=None, surfaces=None, **options):
     """One image of `mesh`: what `tetvr render MESH --field F --view V --size WxH [--parallel]
-    [--tf TF] [--camera CAM] [--zoom Z] --raw out.npy` writes, bit for bit."""
+    [--tf TF] [--camera CAM] [--zoom Z] [--depth-in D.npy --color-in C.npy] [--depth-out]
+    --raw out.npy` writes, bit for bit. depth_in, color_in, zbuffer, clipping_range and
+    depth_out and surfaces as in Renderer.render (with depth_out: the tuple (image, depth));
+    surfaces_from_cli(mesh, ["boundary"]) are --surface boundary's."""
     r = Renderer(mesh, threads=threads, field=field, size=size, merge_points=merge_points,
                  cell_to_point=cell_to_point, **options)
     cam = r.camera(view, parallel) if camera is None else (camera if isinstance(camera, Camera) else Camera.from_dict(camera))
     if zoom != 1.0:
         cam = Camera(**cam.to_dict()).zoom(zoom)
-    return r.render(camera=cam, tf=tf, tf_rescale=tf_rescale)
+    return r.render(camera=cam, tf=tf, tf_rescale=tf_rescale, depth_in=depth_in, color_in=color_in, zbuffer=zbuffer,
+                    clipping_range=clipping_range, depth_out=depth_out, surfaces=surfaces)
 
 
 def to_png(img, path, background=(1.0, 1.0, 1.0)) -> None:
@@ -655,3 +683,6 @@ def to_png(img, path, background=(1.0, 1.0, 1.0)) -> None:
     if len(bg) != 3:
         raise ValueError("to_png: background must be (r, g, b)")
     _tetvr.write_png(a, os.fspath(path), bg)
+
+
+from ._surfaces import Surface, surfaces_from_cli  # noqa: E402  (they use the names above)
