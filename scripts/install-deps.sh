@@ -11,6 +11,7 @@
 #   plot   build + matplotlib (tetvr plot)
 #   test   build + plot + what the Python package and its tests need (python3-dev,
 #          venv) + chromium (the viewer's browser tests: Playwright drives Debian's build)
+#          + Mesa's EGL (tetvr.pyvista's tests: VTK renders off screen, no display, no GPU)
 #   bench  build + python3-venv (bench/python_overhead.sh)
 # (make fuzz installs clang and its fuzzer runtime itself: scripts/fuzz.sh.)
 set -euo pipefail
@@ -26,7 +27,7 @@ for target in "$@"; do
   case $target in
     build | demo) build ;;
     plot) build; add python3-matplotlib ;;
-    test) build; add python3-matplotlib python3-dev python3-venv chromium ;;
+    test) build; add python3-matplotlib python3-dev python3-venv chromium libegl1 libegl-mesa0 libgl1-mesa-dri ;;
     bench) build; add python3-dev python3-venv ;;
     *) echo "install-deps: unknown target '$target' (build, demo, plot, test, bench)" >&2; exit 2 ;;
   esac
