@@ -24,19 +24,25 @@ build: configure
 
 # The NASA Blunt Fin (share/data/bluntfin: its original PLOT3D files and
 # their provenance) read directly as hexahedra, its bow shock in density
-# with the legend; and the synthetic wing. Builds the CLI alone (make test
-# builds the rest).
+# with the legend, the fin and the plate drawn opaque inside the volume (the
+# no-slip walls: Momentum 0); the Oxygen Post's post and floor the same way;
+# and the synthetic wing with its wing, pylon and missile (the generator's
+# `body` walls). docs/surfaces.md. Builds the CLI alone (make test builds
+# the rest).
 demo:
 	@./scripts/install-deps.sh demo
 	@$(MAKE) --no-print-directory configure
 	cmake --build $(BUILD) -j $(JOBS) --target tetvr_cli
 	$(BUILD)/tetvr render share/data/bluntfin/bluntfinxyz.bin --q share/data/bluntfin/bluntfinq.bin \
-	  --field density --tf share/bluntfin_tf.json \
+	  --field density --tf share/bluntfin_tf.json --surface boundary:Momentum=0 \
 	  --camera share/bluntfin_camera.json --size 800x500 --legend --out demo.png --stats $(BUILD)/demo_stats.json
+	$(BUILD)/tetvr render data/oxygen_post_tet/postxyz.bin --q data/oxygen_post_tet/postq.bin \
+	  --field VelocityMagnitude --tf share/post_tf.json --surface boundary:Momentum=0 \
+	  --camera share/post_camera.json --size 640x480 --legend --out demo_post.png --no-table
 	$(BUILD)/tetvr generate wing --cells 200000 --out $(BUILD)/demo_wing.vtu
 	$(BUILD)/tetvr render $(BUILD)/demo_wing.vtu --tf share/wing_tf.json --camera share/wing_camera.json \
-	  --size 800x600 --legend --out demo_wing.png --no-table
-	@echo "wrote demo.png (Blunt Fin) and demo_wing.png; explore it live: $(BUILD)/tetvr view share/data/bluntfin/bluntfinxyz.bin --q share/data/bluntfin/bluntfinq.bin"
+	  --surface boundary:body=1:steel --size 800x600 --legend --out demo_wing.png --no-table
+	@echo "wrote demo.png (Blunt Fin), demo_post.png (Oxygen Post) and demo_wing.png; explore it live: $(BUILD)/tetvr view share/data/bluntfin/bluntfinxyz.bin --q share/data/bluntfin/bluntfinq.bin"
 
 test:
 	@./scripts/install-deps.sh test
