@@ -143,6 +143,7 @@ def shown_png(page, tmp, name):
 
 
 def drag(page, selector, x0, y0, x1, y1, steps=8):
+    page.locator(selector).scroll_into_view_if_needed()  # the panel scrolls (a click on Save scrolls it down)
     box = page.locator(selector).bounding_box()
     page.mouse.move(box["x"] + x0, box["y"] + y0)
     page.mouse.down()

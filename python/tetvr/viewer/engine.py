@@ -44,11 +44,16 @@ class Engine:
             for n in names:
                 if n not in mesh.fields:
                     raise ValueError(f"no point or cell array '{n}' (the mesh has: {', '.join(mesh.fields)})")
-            info = {"fields": names}
+            # Isosurfaces need point values (the CLI's rule: a cell array only with --cell-to-point);
+            # names with ':' or '=' cannot be written in an iso:FIELD=VALUE spec.
+            iso = [n for n in names if (n in mesh.point_data or cell_to_point) and not set(n) & set(":=")]
+            info = {"fields": names, "iso_fields": iso}
         if comm is not None:
             info = comm.bcast(info, root=0)
         self.fields = info["fields"]
+        self.iso_fields = info["iso_fields"]
         self.field_info = {}  # rank 0: field -> range, histogram
+        self._surfaces = SurfaceCache()  # rank 0: spec -> Surface (the boundary kept, the newest isosurfaces)
 
     # --- every rank ---------------------------------------------------------------
     def renderer(self, field: str) -> Renderer:
@@ -66,7 +71,10 @@ class Engine:
             return None
         if op == "render":
             r = self.renderer(cmd["field"])
-            return r.render(camera=cmd["camera"], tf=cmd["tf"], size=tuple(cmd["size"]))
+            # Rank 0 draws every surface (of the whole mesh, which it holds); the others none: the frame
+            # takes the nearest opaque surface over the ranks and every rank's fragments.
+            surfaces = self.surfaces(cmd.get("surfaces", []), cmd.get("surface_opacity", 1.0)) if self.rank == 0 else None
+            return r.render(camera=cmd["camera"], tf=cmd["tf"], size=tuple(cmd["size"]), surfaces=surfaces or None)
         raise ValueError(f"unknown command {op}")
 
     # --- the leader ---------------------------------------------------------------
@@ -92,6 +100,26 @@ class Engine:
             self.field_info[field] = {"range": [lo, hi], "histogram": counts.tolist(), "bounds": list(b),
                                       "diagonal": float(np.sqrt((b[1] - b[0]) ** 2 + (b[3] - b[2]) ** 2 + (b[5] - b[4]) ** 2))}
         return self.field_info[field]
+
+    def surfaces(self, specs, opacity: float):
+        """Rank 0: the styled surfaces of `tetvr render --surface S... --surface-opacity A`, each mesh
+        built once per spec."""
+        from .. import surfaces_from_cli
+
+        if not specs:
+            return []
+        return surfaces_from_cli(self.mesh, specs, opacity, cache=self._surfaces,
+                                 merge_points=self._kw["merge_points"], cell_to_point=self._kw["cell_to_point"])
+
+    def iso_range(self, field: str) -> list:
+        """Rank 0: the range of a point array (an isosurface's value slider), without a renderer."""
+        if field in self.field_info:
+            return list(self.field_info[field]["range"])
+        if self.mesh._grid is not None:
+            t = self.mesh.tetrahedra(field, self._kw["merge_points"], self._kw["cell_to_point"])
+            return [float(v) for v in t.scalar_range]
+        v = self._values(field)
+        return [float(v.min()), float(v.max())] if v is not None and len(v) else [0.0, 1.0]
 
     def _values(self, field: str):
         m = self.mesh
@@ -141,6 +169,33 @@ class Engine:
             except Exception as e:  # the leader validated it: this rank alone failed, so end the job
                 print(f"tetvr view: error: {e} (rank {self.rank})", file=sys.stderr, flush=True)
                 MPI.COMM_WORLD.Abort(1)
+
+
+class SurfaceCache:
+    """The surfaces' meshes by spec, bounded: every value a slider passes is a new isosurface, so
+    only the newest `isosurfaces` of them are kept (the boundary always)."""
+
+    def __init__(self, isosurfaces: int = 8):
+        from collections import OrderedDict
+
+        self.most = isosurfaces
+        self._items = OrderedDict()
+
+    def get(self, key):
+        v = self._items.get(key)
+        if v is not None:
+            self._items.move_to_end(key)
+        return v
+
+    def __setitem__(self, key, value):
+        self._items[key] = value
+        self._items.move_to_end(key)
+        iso = [k for k in self._items if str(k[0]).startswith("iso:")]
+        for k in iso[: max(0, len(iso) - self.most)]:
+            del self._items[k]
+
+    def __len__(self):
+        return len(self._items)
 
 
 def colormap_names():

@@ -25,6 +25,7 @@ MAX_DEPTH = 6  # JSON nesting: the deepest valid member, tf.colors[i][j], lies a
 MAX_POINTS = 256  # points of a TF's colour or opacity curve
 MAX_SIDE = 4096  # pixels per side
 VIEWS = ("+x", "-x", "+y", "-y", "+z", "-z", "iso")
+MAX_ISOSURFACES = 4  # the surfaces panel's isosurfaces (the CLI's iso colours cycle over four)
 
 
 class BadRequest(ValueError):
@@ -171,6 +172,39 @@ def check_camera(v) -> dict:
         raise BadRequest(f"camera: {str(e)[:200]}") from None
 
 
+async def check_surfaces(viewer, v):
+    """The surfaces panel's state as `tetvr render`'s options: (["boundary", "iso:F=V", ...], opacity).
+
+    The spec texts are the CLI's (docs/surfaces.md), built here, in the order the CLI takes them (the
+    boundary first), so the frame header's copy is what Save writes and what reproduces the frame."""
+    if v is None:
+        return [], 1.0
+    if not isinstance(v, dict):
+        raise BadRequest("surfaces: expected an object")
+    specs = []
+    boundary = v.get("boundary", False)
+    if not isinstance(boundary, bool):
+        raise BadRequest("surfaces.boundary: expected true or false")
+    if boundary:
+        specs.append("boundary")
+    iso = v.get("iso", [])
+    if not isinstance(iso, list) or len(iso) > MAX_ISOSURFACES:
+        raise BadRequest(f"surfaces.iso: expected a list of at most {MAX_ISOSURFACES} isosurfaces")
+    for s in iso:
+        if not isinstance(s, dict):
+            raise BadRequest("surfaces.iso: each isosurface is an object with a field and a value")
+        field = s.get("field")
+        if not isinstance(field, str) or field not in viewer.engine.iso_fields:
+            raise BadRequest(f"surfaces.iso.field: no point array {_quote(field)} (isosurfaces of: "
+                             f"{', '.join(viewer.engine.iso_fields) or 'none'})")
+        value = _number(s.get("value"), "surfaces.iso.value")
+        specs.append(f"iso:{field}={value!r}")
+    opacity = _number(v.get("opacity", 1.0), "surfaces.opacity", 0.0, 1.0)
+    if not opacity > 0:
+        raise BadRequest("surfaces.opacity: must lie in (0, 1]")
+    return specs, opacity
+
+
 async def check_render(viewer, msg: dict) -> dict:
     field = check_field(viewer, msg)
     quality = msg.get("quality", "still")
@@ -182,8 +216,9 @@ async def check_render(viewer, msg: dict) -> dict:
     if isinstance(seq, bool) or not isinstance(seq, int) or abs(seq) > 2 ** 53:
         raise BadRequest("seq: expected an integer")
     await viewer.describe(field)  # the field's range (the TF's check needs it), on every rank
+    surfaces, opacity = await check_surfaces(viewer, msg.get("surfaces"))
     return {"op": "render", "field": field, "camera": cam, "tf": check_tf(viewer, field, msg.get("tf")),
-            "size": size, "quality": quality, "seq": seq}
+            "size": size, "quality": quality, "seq": seq, "surfaces": surfaces, "surface_opacity": opacity}
 
 
 async def _preset(viewer, msg: dict) -> dict:
@@ -211,6 +246,12 @@ async def handle(viewer, tab, text) -> None:
             await tab.send_json(await viewer.call(lambda: viewer.field_message(field)))
         elif kind == "preset":
             await tab.send_json(await _preset(viewer, msg))
+        elif kind == "range":  # an isosurface's field: its range, for the value slider
+            field = msg.get("field")
+            if not isinstance(field, str) or field not in viewer.engine.iso_fields:
+                raise BadRequest(f"range.field: no point array {_quote(field)}")
+            lo_hi = await viewer.call(lambda: viewer.engine.iso_range(field))
+            await tab.send_json({"type": "range", "field": field, "range": lo_hi})
         else:
             raise BadRequest(f"unknown message type {_quote(kind)}")
     except BadRequest as e:

@@ -81,7 +81,8 @@ class Viewer:
         return {"type": "hello", "title": self.title, "fields": self.engine.fields, "field": f, "size": [w, h],
                 "fit": self.fit, "ratio": self.ratio or "adaptive", "ranks": self.engine.size,
                 "colormaps": self.colormaps, "max_pixels": self.max_pixels, "camera": cam,
-                "tf": self.engine.resolve_tf(f, self.initial_tf), "field_info": info}
+                "tf": self.engine.resolve_tf(f, self.initial_tf), "field_info": info,
+                "iso_fields": self.engine.iso_fields}
 
     def field_message(self, field: str) -> dict:
         """Render thread: a field's range, histogram and default TF."""
@@ -121,7 +122,8 @@ class Viewer:
         """Render thread: one frame and its header."""
         t0 = time.perf_counter()
         try:
-            img = self.engine.run({k: cmd[k] for k in ("op", "field", "camera", "tf", "size")})
+            img = self.engine.run({k: cmd[k] for k in ("op", "field", "camera", "tf", "size", "surfaces",
+                                                       "surface_opacity")})
         except Exception as e:
             if self.engine.size > 1:  # the other ranks may be inside the frame: end the job
                 print(f"tetvr view: error: {e} (rank 0)", file=sys.stderr, flush=True)
@@ -138,7 +140,8 @@ class Viewer:
         header = {"type": "frame", "seq": cmd["seq"], "quality": cmd["quality"], "format": fmt,
                   "width": cmd["size"][0], "height": cmd["size"][1], "field": cmd["field"],
                   "render_s": t_render, "encode_s": time.perf_counter() - t0 - t_render,
-                  "camera": cmd["camera"], "tf": cmd["tf"],
+                  "camera": cmd["camera"], "tf": cmd["tf"], "surfaces": cmd["surfaces"],
+                  "surface_opacity": cmd["surface_opacity"],
                   "legend": sample(cmd["tf"], *self.engine.field_info[cmd["field"]]["range"])}
         return header, data
 

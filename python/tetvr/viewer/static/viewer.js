@@ -12,6 +12,8 @@ const state = {
   tf: { colormap: "(loaded)", colors: null, range: [0, 1], opacity: [], unit_distance: 1, background: null },
   seq: 0, shownSeq: -1, inputSince: null, sentAt: new Map(), lastFrame: null, lastBlob: null,
   drag: null, stillTimer: null, pending: null, frameTimes: [], closedByUs: false,
+  // The surfaces panel: the boundary, isosurfaces ({field, value, range}), one opacity for all.
+  surfaces: { boundary: false, iso: [], opacity: 1 }, ranges: new Map(),
 };
 // What tests and benchmarks read.
 window.tetvr = { connected: false, frames: 0, stills: 0, latencies: [], errors: [], last: null, state };
@@ -102,7 +104,14 @@ function flush() {
   const seq = ++state.seq;
   state.sentAt.set(seq, state.inputSince ?? performance.now());
   state.inputSince = null;
-  send({ type: "render", seq, quality, field: state.field, camera: state.camera, tf: tfSpec(), size: renderSize() });
+  send({ type: "render", seq, quality, field: state.field, camera: state.camera, tf: tfSpec(), size: renderSize(),
+    surfaces: surfaceSpec() });
+}
+function surfaceSpec() {
+  const s = state.surfaces;
+  // An isosurface whose field's range has not come yet has no value: it joins when it has.
+  const iso = s.iso.filter((i) => i.value !== null).map((i) => ({ field: i.field, value: i.value }));
+  return { boundary: s.boundary, iso, opacity: s.opacity };
 }
 function send(msg) { if (state.ws && state.ws.readyState === 1) state.ws.send(JSON.stringify(msg)); }
 
@@ -154,6 +163,7 @@ function onMessage(ev) {
   if (msg.type === "frame") header = msg;
   else if (msg.type === "hello") onHello(msg);
   else if (msg.type === "field") onField(msg);
+  else if (msg.type === "range") onRange(msg);
   else if (msg.type === "camera") { state.camera = msg.camera; $("parallel").checked = msg.camera.parallel_projection; changed("still"); }
   else if (msg.type === "error") showError(msg.message);
 }
@@ -196,6 +206,7 @@ function onHello(h) {
   if (!h.fit) $("size").value = `${h.size[0]}x${h.size[1]}`;
   $("parallel").checked = !!h.camera.parallel_projection;
   loadTf(h.tf, h.field_info);
+  $("iso-add").disabled = !h.iso_fields.length;
   window.tetvr.connected = true;
   changed("still");
 }
@@ -292,6 +303,71 @@ $("unit-distance").addEventListener("change", (e) => {
 });
 let resizeTimer = 0;
 window.addEventListener("resize", () => { clearTimeout(resizeTimer); resizeTimer = setTimeout(() => changed("still"), 150); });
+
+// --- the surfaces panel: what `tetvr render --surface ... --surface-opacity` draws ----------------
+const ISO_COLORS = ["#f28c1a", "#33ccd9", "#cc40bf", "#33b340"];  // the CLI's iso colours, by the spec's place
+function drawIsoList() {
+  const list = $("iso-list");
+  list.replaceChildren();
+  state.surfaces.iso.forEach((iso, k) => {
+    const box = document.createElement("div");
+    box.className = "iso";
+    box.style.borderLeftColor = ISO_COLORS[(k + (state.surfaces.boundary ? 1 : 0)) % 4];
+    const field = selectOf(state.hello.iso_fields, iso.field);
+    field.className = "iso-field";
+    const slider = document.createElement("input");
+    slider.type = "range";
+    slider.className = "iso-value";
+    const [lo, hi] = iso.range || [0, 1];
+    slider.min = lo; slider.max = hi; slider.step = (hi - lo) / 200 || 1e-6; slider.value = iso.value;
+    const out = document.createElement("output");
+    out.textContent = Number(iso.value.toPrecision(6));
+    const remove = document.createElement("button");
+    remove.textContent = "×";
+    remove.title = "remove this isosurface";
+    remove.className = "iso-remove";
+    field.addEventListener("change", () => { iso.field = field.value; iso.range = null; iso.value = null; askRange(iso); });
+    slider.addEventListener("input", () => { iso.value = parseFloat(slider.value); out.textContent = Number(iso.value.toPrecision(6)); changed("interactive"); });
+    slider.addEventListener("change", () => changed("still"));
+    remove.addEventListener("click", () => { state.surfaces.iso.splice(k, 1); drawIsoList(); changed("still"); });
+    const row = document.createElement("div");
+    row.className = "row";
+    row.append(field, remove);
+    box.append(row, slider, out);
+    list.append(box);
+  });
+  $("iso-add").disabled = !state.hello || !state.hello.iso_fields.length || state.surfaces.iso.length >= 4;
+}
+function selectOf(options, value) {
+  const s = document.createElement("select");
+  s.replaceChildren(...options.map((o) => new Option(o, o)));
+  s.value = value;
+  return s;
+}
+// The value slider spans the field's range, which the server knows.
+function askRange(iso) {
+  const r = state.ranges.get(iso.field);
+  if (r) { iso.range = r; iso.value = Math.min(r[1], Math.max(r[0], iso.value ?? (r[0] + r[1]) / 2)); drawIsoList(); changed("still"); return; }
+  send({ type: "range", field: iso.field });
+}
+function onRange(m) {
+  state.ranges.set(m.field, m.range);
+  for (const iso of state.surfaces.iso) if (iso.field === m.field && !iso.range) askRange(iso);
+}
+$("surface-boundary").addEventListener("change", (e) => { state.surfaces.boundary = e.target.checked; drawIsoList(); changed("still"); });
+$("iso-add").addEventListener("click", () => {
+  if (!state.hello || state.surfaces.iso.length >= 4) return;
+  const f = state.hello.iso_fields.includes(state.field) ? state.field : state.hello.iso_fields[0];
+  const iso = { field: f, value: null, range: null };
+  state.surfaces.iso.push(iso);
+  askRange(iso);
+});
+$("surface-opacity").addEventListener("input", (e) => {
+  state.surfaces.opacity = parseFloat(e.target.value);
+  $("surface-opacity-value").textContent = state.surfaces.opacity;
+  changed("interactive");
+});
+$("surface-opacity").addEventListener("change", () => changed("still"));
 
 // --- the transfer-function editor ------------------------------------------------------
 const PAD = 6;
@@ -401,10 +477,20 @@ const json = (o) => new Blob([JSON.stringify(o, null, 2) + "\n"], { type: "appli
 $("save-png").addEventListener("click", () => state.lastBlob && download("tetvr_view.png", state.lastBlob));
 $("save-camera").addEventListener("click", () => state.lastFrame && download("camera.json", json(state.lastFrame.camera)));
 $("save-tf").addEventListener("click", () => state.lastFrame && download("tf.json", json(state.lastFrame.tf)));
+// A word for a POSIX shell: as it is when safe, else single-quoted.
+const shellWord = (w) => /^[\w@%+=:,./-]+$/.test(w) ? w : `'${w.replace(/'/g, "'\\''")}'`;
+// The frame's surfaces as the CLI's options (the server wrote the specs: they are what it drew).
+function surfaceOptions(f) {
+  const words = [];
+  for (const s of f.surfaces || []) words.push("--surface", shellWord(s));
+  if ((f.surfaces || []).length && f.surface_opacity !== 1) words.push("--surface-opacity", String(f.surface_opacity));
+  return words.length ? " " + words.join(" ") : "";
+}
 function updateCommand() {
   const f = state.lastFrame;
-  $("command").textContent = `tetvr render ${state.hello.title} --field ${f.field} --size ${f.width}x${f.height}` +
-    ` --camera camera.json --tf tf.json --out tetvr_view.png`;
+  $("command").textContent = `tetvr render ${shellWord(state.hello.title)} --field ${shellWord(f.field)} --size ${f.width}x${f.height}` +
+    ` --camera camera.json --tf tf.json${surfaceOptions(f)} --out tetvr_view.png`;
+  window.tetvr.command = $("command").textContent;
 }
 for (const id of ["save-png", "save-camera", "save-tf"]) $(id).disabled = true;
 
