@@ -10,6 +10,7 @@
 #include <nanobind/stl/array.h>
 #include <nanobind/stl/string.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -76,14 +77,41 @@ std::vector<StyledSurface> styledSurfacesOf(const nb::dict& g) {
 
 void bindSurfaces(nb::module_& m) {
   nb::class_<PySurface>(m, "Surface")
+      // select "all": the whole boundary; "value" / "range": the faces (point field) or the cells'
+      // region (cell field) whose values lie at `lo` (within 1e-6 of the field's range, as the
+      // CLI's boundary:FIELD=VALUE) or in [lo, hi] (boundary:FIELD=LO..HI).
       .def_static("boundary",
-                  [](const PyTetMesh& t) {
+                  [](const PyTetMesh& t, const std::string& select, double lo, double hi) {
                     nb::gil_scoped_release nogil;
                     PySurface s;
-                    s.mesh = boundarySurface(t.mesh);
-                    s.mesh.source = "boundary";
+                    if (select == "all") {
+                      s.mesh = boundarySurface(t.mesh);
+                      s.mesh.source = "boundary";
+                      return s;
+                    }
+                    const bool perCell = !t.mesh.cellScalars.empty();
+                    std::vector<float> v;
+                    if (perCell) v = t.mesh.cellScalars;
+                    else
+                      for (const Node& n : t.mesh.nodes) v.push_back(n.s);
+                    if (select == "value") {
+                      double mn = 1e300, mx = -1e300;
+                      for (float x : v)
+                        if (std::isfinite(x)) mn = std::min(mn, double(x)), mx = std::max(mx, double(x));
+                      const double tol = mx > mn ? 1e-6 * (mx - mn) : 0.0;
+                      hi = lo + tol, lo = lo - tol;
+                    } else if (select != "range") {
+                      throw InputError("boundary: unknown selection '" + select + "'");
+                    }
+                    BoundarySelection sel;
+                    sel.lo = lo, sel.hi = hi;
+                    if (perCell) sel.cellValues = &v;
+                    else sel.values = &v;
+                    s.mesh = boundarySurface(t.mesh, sel);
+                    s.mesh.source = "boundary:" + t.mesh.field;
                     return s;
-                  })
+                  },
+                  nb::arg("mesh"), nb::arg("select") = "all", nb::arg("lo") = 0.0, nb::arg("hi") = 0.0)
       .def_static("isosurface",
                   [](const PyTetMesh& t, double value) {
                     nb::gil_scoped_release nogil;

@@ -23,6 +23,23 @@ def test_boundary_of_a_box():
     assert on_face.any(axis=1).all()
 
 
+def test_walls_of_a_box():
+    """boundary:x=1 (the faces whose corners all have x = 1) and boundary:x=0..0.5 on a point array, and the
+    region of a cell array's cells."""
+    m = box(4)
+    m.point_data["x"] = m.points[:, 0].copy()
+    wall = tetvr.Surface.boundary(m, "x", value=1.0)
+    assert wall.n_triangles == 4 * 4 * 2 and np.all(wall.points[:, 0] == 1.0)
+    # The face x = 0 and the halves x <= 0.5 of the four side faces.
+    assert tetvr.Surface.boundary(m, "x", range=(0.0, 0.5)).n_triangles == 4 * 4 * 2 + 4 * (2 * 4 * 2)
+    cx = m.points[m.tets].mean(axis=1)[:, 0]
+    m.cell_data["left"] = (cx < 0.5).astype(np.float64)
+    region = tetvr.Surface.boundary(m, "left", value=1.0)  # the half box x <= 0.5: 16 + 4 * 8 + 16 squares
+    assert region.n_triangles == 2 * (16 + 4 * 8 + 16) and region.points[:, 0].max() == 0.5
+    with pytest.raises(ValueError, match="give value= or range="):
+        tetvr.Surface.boundary(m, "x")
+
+
 def test_isosurface_of_a_linear_field_is_exact():
     s = tetvr.Surface.isosurface(box(4), "f", 1.3)  # f = x + y + z: the plane x + y + z = 1.3
     assert s.n_triangles > 20
@@ -125,7 +142,8 @@ def test_surfaces_from_cli_is_the_cli(cli, tmp_path):
     post = os.path.join(os.path.dirname(__file__), "..", "..", "data", "vtk_post_small", "post.vtk")
     mesh = tetvr.read(post)
     lo, hi = mesh.tetrahedra("Pressure").scalar_range
-    specs = ["boundary", f"iso:Pressure={lo + 0.6 * (hi - lo)!r}"]
+    specs = ["boundary", f"iso:Pressure={lo + 0.6 * (hi - lo)!r}",
+             f"boundary:Pressure={lo + 0.2 * (hi - lo)!r}..{lo + 0.7 * (hi - lo)!r}:red"]
     cam = tetvr.Camera.preset("iso", mesh, aspect=SIZE[0] / SIZE[1])
     (tmp_path / "cam.json").write_text(cam.to_json())
     for opacity in (None, 0.4):

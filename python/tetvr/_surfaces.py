@@ -65,10 +65,34 @@ class Surface:
         return s
 
     @classmethod
-    def boundary(cls, mesh, merge_points: bool = False) -> "Surface":
+    def boundary(cls, mesh, field: Optional[str] = None, value: Optional[float] = None, range=None,
+                 merge_points: bool = False, cell_to_point: bool = False) -> "Surface":
         """The faces of `mesh` used by one cell only (the CLI's ``--surface boundary``), matched by
-        their corners' exact coordinates, wound outwards."""
-        return cls._wrap(_tetvr.Surface.boundary(_tet_mesh(mesh, None, merge_points, False)), "boundary")
+        their corners' exact coordinates, wound outwards. With `field` and `value` (or `range`:
+        (lo, hi)), a wall (``boundary:FIELD=VALUE``, ``boundary:FIELD=LO..HI``): for a point array
+        the boundary faces whose every corner has that value (within 1e-6 of the field's range, or
+        in the range), for a cell array the boundary of the region of the cells that have it."""
+        if field is None:
+            if value is not None or range is not None:
+                raise ValueError("boundary: value and range select by a field (pass field=)")
+            return cls._wrap(_tetvr.Surface.boundary(_tet_mesh(mesh, None, merge_points, False)), "boundary")
+        if (value is None) == (range is None):
+            raise ValueError("boundary: with a field, give value= or range=(lo, hi)")
+        t = _tet_mesh(mesh, field, merge_points, cell_to_point)
+        if value is not None:
+            lo = float(value)
+            if not np.isfinite(lo):
+                raise ValueError(f"boundary value {lo}: must be finite")
+            core = _tetvr.Surface.boundary(t, "value", lo, lo)
+        else:
+            try:
+                lo, hi = (float(x) for x in range)
+            except (TypeError, ValueError):
+                raise TypeError(f"boundary range: expected (lo, hi), got {range!r}") from None
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+                raise ValueError(f"boundary range ({lo}, {hi}): expected finite lo <= hi")
+            core = _tetvr.Surface.boundary(t, "range", lo, hi)
+        return cls._wrap(core, "boundary")
 
     @classmethod
     def isosurface(cls, mesh, field: str, value: float, merge_points: bool = False,
@@ -190,11 +214,11 @@ def surfaces_from_cli(mesh, specs, opacity=None, cache: Optional[dict] = None, m
                 pass  # not a colour: the colon belongs to the spec
         if not body:
             raise ValueError(f"{what}: empty surface")
-        key = (body, merge_points, cell_to_point)
+        key = (body, merge_points, cell_to_point)  # (the spec without its colour: the mesh)
         s = cache.get(key) if cache is not None else None
         if s is None:
             if body == "boundary":
-                s = Surface.boundary(mesh, merge_points)
+                s = Surface.boundary(mesh, merge_points=merge_points)
             elif body.startswith("iso:"):
                 field, eq, value = body[4:].partition("=")
                 if not eq or not field or not value:
@@ -207,7 +231,19 @@ def surfaces_from_cli(mesh, specs, opacity=None, cache: Optional[dict] = None, m
                     raise ValueError(f"{what}: '{value}' is not a finite number") from None
                 s = Surface.isosurface(mesh, field, v, merge_points, cell_to_point)
             elif body.startswith("boundary:"):
-                raise ValueError(f"{what}: boundary selections (walls) are the CLI's alone for now")
+                field, eq, value = body[9:].partition("=")
+                if not eq or not field or not value:
+                    raise ValueError(f"{what}: expected FIELD=VALUE or FIELD=LO..HI after the colon")
+                try:
+                    if ".." in value:
+                        a, _, b = value.partition("..")
+                        s = Surface.boundary(mesh, field, range=(float(a), float(b)), merge_points=merge_points,
+                                             cell_to_point=cell_to_point)
+                    else:
+                        s = Surface.boundary(mesh, field, value=float(value), merge_points=merge_points,
+                                             cell_to_point=cell_to_point)
+                except ValueError as e:
+                    raise ValueError(f"{what}: {e}") from None
             else:
                 s = Surface.read(body)
             if cache is not None:

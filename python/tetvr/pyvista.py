@@ -37,10 +37,16 @@ APIs are used. Requires PyVista (``pip install pyvista``).
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from typing import Optional
 
 import numpy as np
+
+# Without a display VTK's wheel tries X first (and warns "bad X server connection") before its EGL
+# window: go to EGL at once where X cannot work anyway (a choice the user's own setting overrides).
+if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
 
 try:
     import pyvista as _pv
