@@ -1,5 +1,5 @@
 """Fuzzing the viewer's message handler (messages.handle) with Hypothesis: random
-text, random JSON, and structured messages (render, field, preset) whose
+text, random JSON, and structured messages (render with its surfaces, field, preset, range) whose
 members are drawn from valid, extreme and wrong values, alone and in
 sequences, on a real Engine and Viewer (viewer_harness.py). Every message
 must get its answer (an error that says what is wrong, a reply, or a frame
@@ -67,17 +67,23 @@ tf = st.fixed_dictionaries(
 size = st.one_of(st.lists(st.integers(-2, 80), min_size=2, max_size=2), st.lists(number, min_size=0, max_size=3), any_json)
 field = st.one_of(st.sampled_from(["linear", "quadratic", "", "nope"]), any_json)
 
+iso = st.fixed_dictionaries({"field": field, "value": maybe(st.one_of(st.floats(-1, 3), number))})
+surfaces = st.fixed_dictionaries(
+    {}, optional={"boundary": maybe(st.booleans()), "iso": maybe(st.lists(maybe(iso), max_size=6)),
+                  "opacity": maybe(st.one_of(st.floats(-0.5, 1.5), number))})
 render = st.fixed_dictionaries(
     {"type": st.just("render"), "camera": maybe(camera)},
     optional={"seq": maybe(st.integers(-2 ** 60, 2 ** 60)), "quality": maybe(st.sampled_from(["still", "interactive", "x"])),
-              "size": size, "field": field, "tf": st.one_of(st.none(), maybe(tf))})
+              "size": size, "field": field, "tf": st.one_of(st.none(), maybe(tf)),
+              "surfaces": st.one_of(st.none(), maybe(surfaces))})
+range_msg = st.fixed_dictionaries({"type": st.just("range")}, optional={"field": field})
 field_msg = st.fixed_dictionaries({"type": st.just("field")}, optional={"field": field})
 preset = st.fixed_dictionaries(
     {"type": st.just("preset")},
     optional={"view": maybe(st.sampled_from(VIEWS)), "parallel": maybe(st.booleans()),
               "aspect": maybe(st.one_of(st.floats(1e-4, 1e4), number)), "field": field})
 other = st.fixed_dictionaries({"type": st.one_of(st.text(max_size=10), any_json)}, optional={"x": any_json})
-structured = st.one_of(render, render, field_msg, preset, other, any_json)
+structured = st.one_of(render, render, field_msg, preset, range_msg, other, any_json)
 
 
 def dumps(obj) -> str:
