@@ -564,8 +564,9 @@ TEST(DepthCut, SameImageOverThreadsAndRanks) {
       EXPECT_LE(d.maxAbs, 1e-6) << P << " ranks" << (split ? ", layer split over them" : "");
       ASSERT_EQ(got.depth.size(), base.depth.size());
       for (size_t p = 0; p < base.depth.size(); ++p)
-        if (std::isfinite(base.depth[p]) || std::isfinite(got.depth[p]))
+        if (std::isfinite(base.depth[p]) || std::isfinite(got.depth[p])) {
           EXPECT_NEAR(got.depth[p], base.depth[p], 1e-5 * b.diagonal()) << P << " ranks, pixel " << p;
+        }
       if (!split) {
         whole = got;
       } else {
