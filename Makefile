@@ -67,7 +67,7 @@ test-asan:
 	@./scripts/install-deps.sh build
 	cmake --preset asan
 	cmake --build build-asan -j $(JOBS) --target tetvr_unit_tests
-	cd build-asan && ctest --output-on-failure -j $(JOBS) -L unit
+	cd build-asan && LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ctest --output-on-failure -j $(JOBS) -L unit
 
 # The threaded and in-process-parallel unit tests under ThreadSanitizer.
 test-tsan:

@@ -25,9 +25,24 @@ double residentBytes() {
     if (line.rfind("VmRSS:", 0) == 0) return double(std::stoull(line.substr(6))) * 1024;
   return 0;
 }
+// A sanitizer's shadow memory and quarantine inflate the resident size the
+// model is compared with: no measurement there.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+#else
+constexpr bool kSanitized = false;
+#endif
+
 }  // namespace
 
 TEST(MemoryModel, SetUpPeakMatchesAMeasuredRun) {
+  if (kSanitized) GTEST_SKIP() << "resident memory under a sanitizer is not the program's";
   TetMesh mesh = generateWing(400000);
   const double cells = double(mesh.cells.size()), nodes = double(mesh.nodes.size());
   malloc_trim(0);  // (what generating freed goes back, so it is not reused unseen)
