@@ -1,7 +1,8 @@
 // Writes VTK XML UnstructuredGrids with appended raw data, optionally
-// zlib-compressed (one block per array), UInt64 headers.
+// zlib-compressed (in 32 KiB blocks, as VTK writes), UInt64 headers.
 #include <zlib.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -31,6 +32,8 @@ std::string xmlAttribute(const std::string& s) {
 
 namespace {
 
+constexpr uint64_t kBlock = 32768;  // uncompressed bytes per zlib block (VTK's default)
+
 class VtuWriter {
  public:
   template <class T>
@@ -51,14 +54,23 @@ class VtuWriter {
         appended += a.bytes;
         continue;
       }
-      uLongf cap = compressBound(uLong(n));
-      std::string z(cap, '\0');
-      if (compress2(reinterpret_cast<Bytef*>(z.data()), &cap, reinterpret_cast<const Bytef*>(a.bytes.data()), uLong(n),
-                    6) != Z_OK)
-        throw std::runtime_error(path + ": zlib compression failed");
-      z.resize(cap);
-      uint64_t head[4] = {1, n, n, uint64_t(cap)};
-      appended.append(reinterpret_cast<const char*>(head), sizeof head);
+      // Blocks of kBlock bytes, as VTK writes them: a reader (tetvr's own
+      // under mpiexec, each rank its share) inflates only the blocks it needs.
+      const uint64_t blocks = n == 0 ? 1 : (n + kBlock - 1) / kBlock;
+      std::vector<uint64_t> head = {blocks, n == 0 ? 0 : kBlock, n % kBlock};  // (0: the last block is whole)
+      std::string z;
+      for (uint64_t b = 0; b < blocks; ++b) {
+        const uint64_t first = b * kBlock, size = std::min<uint64_t>(kBlock, n - first);
+        uLongf cap = compressBound(uLong(size));
+        const size_t at = z.size();
+        z.resize(at + cap);
+        if (compress2(reinterpret_cast<Bytef*>(z.data() + at), &cap, reinterpret_cast<const Bytef*>(a.bytes.data() + first),
+                      uLong(size), 6) != Z_OK)
+          throw std::runtime_error(path + ": zlib compression failed");
+        z.resize(at + cap);
+        head.push_back(uint64_t(cap));
+      }
+      appended.append(reinterpret_cast<const char*>(head.data()), head.size() * sizeof(uint64_t));
       appended += z;
     }
     // Written beside the target and renamed into place (io/output_file.hpp).
