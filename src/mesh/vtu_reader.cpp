@@ -399,29 +399,19 @@ class VtuParser {
   // its data, from the sizes the header gives.
   size_t base64Extent(std::string_view t, const std::string& what) {
     const size_t hs = headerSize();
-    auto decodePrefix = [&](size_t bytes) {
-      const size_t chars = (bytes + 2) / 3 * 4;
-      if (chars > t.size()) m_fail(what + ": binary block header truncated");
-      auto p = mesh::planBase64(t.substr(0, chars));
-      std::vector<uint8_t> out(p.bytes);
-      for (auto& s : p.segments)
-        if (!mesh::decodeBase64Segment(t, s, out.data())) m_fail("invalid base64 character in " + what);
-      if (p.badAt != SIZE_MAX || out.size() < bytes) m_fail("invalid base64 character in " + what);
-      return out;
-    };
     const size_t room = t.size() / 4 * 3 + 3;
     if (!m_compressed) {
-      const auto head = decodePrefix(hs);
+      const auto head = decodePrefix(t, hs, what);
       const uint64_t n = loadHeader(head.data(), head.size(), 0, what);
       if (n > room) m_fail(what + ": binary block says " + std::to_string(n) + " bytes, beyond the data");
       const size_t chars = (hs + 2) / 3 * 4;
       if (t[chars - 1] == '=') return std::min(t.size(), chars + (size_t(n) + 2) / 3 * 4);  // two chunks
       return std::min(t.size(), (hs + size_t(n) + 2) / 3 * 4);
     }
-    const uint64_t nb = loadHeader(decodePrefix(hs).data(), hs, 0, what);
+    const uint64_t nb = loadHeader(decodePrefix(t, hs, what).data(), hs, 0, what);
     if (nb > room / hs) m_fail(what + ": compressed block count " + std::to_string(nb) + " beyond the data");
     const size_t hlen = size_t(3 + nb) * hs;
-    const auto head = decodePrefix(hlen);
+    const auto head = decodePrefix(t, hlen, what);
     uint64_t total = 0;
     for (uint64_t i = 0; i < nb; ++i) {
       const uint64_t cs = loadHeader(head.data(), head.size(), size_t(3 + i), what);

@@ -17,6 +17,7 @@
 
 #include "render/cell_setup.hpp"
 #include "render/row_bands.hpp"
+#include "render/span_emit.hpp"
 #include "render/span_kernel.hpp"
 #include "tetvr/types.hpp"
 #include "view/view_transform.hpp"
@@ -74,15 +75,8 @@ void emitSurfacePixel(const FrameContext& f, const SpanFaces& q, double rayB2, i
                       ScanCounters& counters) {
   const SpanContext& c = *f.spans;
   const PixelGeometry& g = *c.geom;
-  const double rf = double(int64_t(x) * (int64_t(1) << view::kFixedShift) - q.fX0);
-  const double rb = double(int64_t(x) * (int64_t(1) << view::kFixedShift) - q.bX0);
-  const double hF = q.fh + q.fgx * rf, hsF = q.fs + q.fsx * rf, hB = q.bh + q.bgx * rb, hsB = q.bs + q.bsx * rb;
-  double dF = hF, sF = hsF, dB = hB, sB = hsB, ray = 1.0;
-  if (!c.parallel) {
-    dF = 1.0 / hF, sF = hsF * dF, dB = 1.0 / hB, sB = hsB * dB;
-    const double a = (double(x) - c.cu) * c.invK;
-    ray = __builtin_sqrt((1.0 + a * a) + rayB2);
-  }
+  const PixelSpan ps = pixelSpan(c, q, rayB2, x);
+  const double dF = ps.dF, sF = ps.sF, dB = ps.dB, sB = ps.sB, ray = ps.ray;
   const size_t p = size_t(q.y) * size_t(g.width) + size_t(x);
   auto sAt = [&](double d) { return sF + (sB - sF) * ((d - dF) / (dB - dF)); };
   double end = dB, sEnd = sB;

@@ -102,16 +102,28 @@ inline bool emitLanes(const SpanContext& c, const SpanFaces& q, double rayB2, in
 // One pixel: emitLanes<1>, or the general integral (the TF split at its
 // control points, or the closed forms for thick segments) with the same
 // values.
-inline void emitPixel(const SpanContext& c, const SpanFaces& q, double rayB2, int piece, int x, SpanSegments& out) {
-  if (emitLanes<1>(c, q, rayB2, piece, x, out)) return;
+// Pixel x's depths and scalars at the front and back faces, and its ray's
+// length per unit depth: emitLanes' operations for one lane.
+struct PixelSpan {
+  double dF, sF, dB, sB, ray;
+};
+inline PixelSpan pixelSpan(const SpanContext& c, const SpanFaces& q, double rayB2, int x) {
   const double rf = faceDx(x, q.fX0), rb = faceDx(x, q.bX0);
   const double hF = q.fh + q.fgx * rf, hsF = q.fs + q.fsx * rf, hB = q.bh + q.bgx * rb, hsB = q.bs + q.bsx * rb;
-  double dF = hF, sF = hsF, dB = hB, sB = hsB, ray = 1.0;
+  PixelSpan s{hF, hsF, hB, hsB, 1.0};
   if (!c.parallel) {
-    dF = 1.0 / hF, sF = hsF * dF, dB = 1.0 / hB, sB = hsB * dB;
+    s.dF = 1.0 / hF, s.sF = hsF * s.dF, s.dB = 1.0 / hB, s.sB = hsB * s.dB;
     const double a = (double(x) - c.cu) * c.invK;
-    ray = __builtin_sqrt((1.0 + a * a) + rayB2);
+    s.ray = __builtin_sqrt((1.0 + a * a) + rayB2);
   }
+  return s;
+}
+
+inline void emitPixel(const SpanContext& c, const SpanFaces& q, double rayB2, int piece, int x, SpanSegments& out) {
+  if (emitLanes<1>(c, q, rayB2, piece, x, out)) return;
+  const PixelSpan ps = pixelSpan(c, q, rayB2, x);
+  double dF = ps.dF, sF = ps.sF, dB = ps.dB, sB = ps.sB;
+  const double ray = ps.ray;
   const float zin = float(dF), zout = float(dB);
   if (zin == zout) return;
   if (c.geom) {
