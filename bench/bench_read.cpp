@@ -4,30 +4,18 @@
 //   read_s=<wall seconds> cpu_s=<user + system seconds, all threads> cells=<n> points=<n>
 //   peak_bytes=<VmHWM> before_bytes=<VmRSS before reading>
 // `tetvr_bench_read --threads` prints the thread count the readers use.
-#include <sys/resource.h>
 
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <string>
 
+#include "process_stats.hpp"
 #include "tetvr/mesh.hpp"
 #include "tetvr/renderer.hpp"
 
-namespace {
-size_t statusBytes(const char* key) {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind(key, 0) == 0) return size_t(std::stoull(line.substr(line.find(':') + 1))) * 1024;
-  return 0;
-}
-double cpuSeconds() {
-  rusage u {};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-}  // namespace
+using bench::cpuSeconds;
+using bench::statusBytes;
 
 int main(int argc, char** argv) {
   if (argc != 2) {

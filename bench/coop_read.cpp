@@ -6,30 +6,18 @@
 //   ranks=<P> read_s=<wall seconds, slowest rank> cpu_s=<CPU seconds, all ranks> cells=<tetrahedra and native cells, all ranks>
 //   rank=<r> read_s=<s> cpu_s=<s> cells=<n> points=<n> peak_bytes=<VmHWM> before_bytes=<VmRSS before reading>   (one line per rank)
 #include <mpi.h>
-#include <sys/resource.h>
 
 #include <cstdio>
 #include <fstream>
 #include <string>
 #include <vector>
 
+#include "process_stats.hpp"
 #include "tetvr/mesh_share.hpp"
 #include "tetvr/mpi.hpp"
 
-namespace {
-double statusBytes(const char* key) {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind(key, 0) == 0) return double(std::stoull(line.substr(line.find(':') + 1))) * 1024;
-  return 0;
-}
-double cpuSeconds() {
-  rusage u {};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-}  // namespace
+using bench::cpuSeconds;
+using bench::statusBytes;
 
 int main(int argc, char** argv) {
   int provided = 0;
@@ -42,12 +30,12 @@ int main(int argc, char** argv) {
       rc = 2;
     } else {
       try {
-        const double before = statusBytes("VmRSS:");
+        const double before = double(statusBytes("VmRSS:"));
         t->barrier();
         const double t0 = t->wtime(), c0 = cpuSeconds();
         tetvr::MeshShare share = tetvr::readMeshShare(argv[1], tetvr::ReadOptions{}, *t);
         const double mine = t->wtime() - t0;
-        double row[6] = {mine, double(share.mesh.cells.size()), double(share.mesh.nodes.size()), statusBytes("VmHWM:"), before,
+        double row[6] = {mine, double(share.mesh.cells.size()), double(share.mesh.nodes.size()), double(statusBytes("VmHWM:")), before,
                          cpuSeconds() - c0};
         std::vector<double> all = t->gather(row, 0);
         double slowest = mine, sums[2] = {row[1], row[5]};
