@@ -12,19 +12,13 @@
 #include "comm/local_transport.hpp"
 #include "tetvr/generate.hpp"
 #include "tetvr/surface_mesh.hpp"
+#include "surface_area.hpp"
 
 using namespace tetvr;
 
 namespace {
 
-double area(const SurfaceMesh& s) {
-  double a = 0;
-  for (size_t t = 0; t < s.triangleCount(); ++t) {
-    const uint32_t* v = &s.triangles[3 * t];
-    a += 0.5 * length(cross(s.point(v[1]) - s.point(v[0]), s.point(v[2]) - s.point(v[0])));
-  }
-  return a;
-}
+using test::surfaceArea;
 
 // Every triangle's normal points away from `inside`.
 int inwardTriangles(const SurfaceMesh& s, Vec3 inside) {
@@ -84,7 +78,7 @@ TEST(SurfaceBoundary, KuhnBoxHasTwoTrianglesPerBoundarySquare) {
     const SurfaceMesh s = boundarySurface(m);
     EXPECT_EQ(s.triangleCount(), size_t(12 * n * n)) << "n " << n;
     EXPECT_EQ(s.pointCount(), size_t(6 * n * n + 2));  // the cube's surface grid: V = E - F + 2 on the sphere
-    EXPECT_NEAR(area(s), 6.0, 1e-5);
+    EXPECT_NEAR(surfaceArea(s), 6.0, 1e-5);
     EXPECT_EQ(inwardTriangles(s, {0.5, 0.5, 0.5}), 0);
     s.validate();
   }
@@ -95,7 +89,7 @@ TEST(SurfaceBoundary, HexahedraGiveTwoTrianglesPerQuad) {
   const TetMesh m = hexBox(4);
   const SurfaceMesh s = boundarySurface(m);
   EXPECT_EQ(s.triangleCount(), size_t(12 * 16));
-  EXPECT_NEAR(area(s), 6.0 * 16, 1e-4);
+  EXPECT_NEAR(surfaceArea(s), 6.0 * 16, 1e-4);
   EXPECT_EQ(inwardTriangles(s, {2, 2, 2}), 0);
 }
 
@@ -109,7 +103,7 @@ TEST(SurfaceBoundary, WedgeAndPyramidFaces) {
   w.cellTypes.push_back(13);
   const SurfaceMesh ws = boundarySurface(w);
   EXPECT_EQ(ws.triangleCount(), 8u);
-  EXPECT_NEAR(area(ws), 0.5 + 0.5 + 1 + 1 + std::sqrt(2.0), 1e-6);
+  EXPECT_NEAR(surfaceArea(ws), 0.5 + 0.5 + 1 + 1 + std::sqrt(2.0), 1e-6);
   TetMesh p;
   p.nodes = {{0, 0, 0, 0}, {1, 0, 0, 0}, {1, 1, 0, 0}, {0, 1, 0, 0}, {0.5f, 0.5f, 1, 0}};
   p.cells.push_back({{0, 1, 2, 3}});
@@ -117,7 +111,7 @@ TEST(SurfaceBoundary, WedgeAndPyramidFaces) {
   p.cellTypes.push_back(14);
   const SurfaceMesh ps = boundarySurface(p);
   EXPECT_EQ(ps.triangleCount(), 6u);
-  EXPECT_NEAR(area(ps), 1 + 4 * 0.5 * std::sqrt(1.25), 1e-6);
+  EXPECT_NEAR(surfaceArea(ps), 1 + 4 * 0.5 * std::sqrt(1.25), 1e-6);
   EXPECT_EQ(inwardTriangles(ps, {0.5, 0.5, 0.3}), 0);
 }
 
@@ -139,7 +133,7 @@ TEST(SurfaceBoundary, DuplicatedSeamPointsMakeNoInnerBoundary) {
   }
   const SurfaceMesh s = boundarySurface(m);
   EXPECT_EQ(s.triangleCount(), size_t(12 * 16));
-  EXPECT_NEAR(area(s), 6.0, 1e-5);
+  EXPECT_NEAR(surfaceArea(s), 6.0, 1e-5);
 }
 
 // A wall by a point field: the faces whose nodes all have x = 0 (one side of
@@ -155,13 +149,13 @@ TEST(SurfaceBoundary, PointFieldSelectsAWall) {
   sel.lo = sel.hi = 0;
   const SurfaceMesh wall = boundarySurface(m, sel);
   EXPECT_EQ(wall.triangleCount(), size_t(2 * n * n));
-  EXPECT_NEAR(area(wall), 1.0, 1e-6);
+  EXPECT_NEAR(surfaceArea(wall), 1.0, 1e-6);
   for (float v : wall.scalars) EXPECT_EQ(v, 0.0f);
   sel.lo = 0.75, sel.hi = 1;
   const SurfaceMesh band = boundarySurface(m, sel);
   // The side x = 1 (n^2 squares) and the last column of squares on the four sides beside it.
   EXPECT_EQ(band.triangleCount(), size_t(2 * n * n + 4 * 2 * n));
-  EXPECT_NEAR(area(band), 1.0 + 4 * 0.25, 1e-6);
+  EXPECT_NEAR(surfaceArea(band), 1.0 + 4 * 0.25, 1e-6);
 }
 
 // The boundary of chosen cells (a cell field, as ParaView's Threshold then
@@ -180,7 +174,7 @@ TEST(SurfaceBoundary, CellFieldSelectsTheBoundaryOfThoseCells) {
   sel.lo = -1, sel.hi = 0.5;
   const SurfaceMesh s = boundarySurface(m, sel);
   EXPECT_EQ(s.triangleCount(), size_t(2 * (2 * n * n + 4 * n * n / 2)));
-  EXPECT_NEAR(area(s), 2 * 1.0 + 4 * 0.5, 1e-6);
+  EXPECT_NEAR(surfaceArea(s), 2 * 1.0 + 4 * 0.5, 1e-6);
   EXPECT_EQ(inwardTriangles(s, {0.25, 0.5, 0.5}), 0);
 }
 

@@ -8,19 +8,13 @@
 
 #include "tetvr/generate.hpp"
 #include "tetvr/surface_mesh.hpp"
+#include "surface_area.hpp"
 
 using namespace tetvr;
 
 namespace {
 
-double area(const SurfaceMesh& s) {
-  double a = 0;
-  for (size_t t = 0; t < s.triangleCount(); ++t) {
-    const uint32_t* v = &s.triangles[3 * t];
-    a += 0.5 * length(cross(s.point(v[1]) - s.point(v[0]), s.point(v[2]) - s.point(v[0])));
-  }
-  return a;
-}
+using test::surfaceArea;
 
 std::vector<float> nodeValues(const TetMesh& m) {
   std::vector<float> v;
@@ -53,7 +47,7 @@ TEST(SurfaceIsosurface, LinearFieldGivesTheExactPlane) {
   const SurfaceMesh s = isosurface(m, nodeValues(m), 0.93);
   ASSERT_GT(s.triangleCount(), 0u);
   for (size_t i = 0; i < s.pointCount(); ++i) EXPECT_NEAR(s.points[3 * i] + s.points[3 * i + 1], 0.93, 1e-6);
-  EXPECT_NEAR(area(s), 0.93 * std::sqrt(2.0), 1e-5);
+  EXPECT_NEAR(surfaceArea(s), 0.93 * std::sqrt(2.0), 1e-5);
   expectNoCracks(s, 0, 1);
   // Each triangle faces the higher values (+x +y).
   for (size_t t = 0; t < s.triangleCount(); ++t) {
@@ -73,7 +67,7 @@ TEST(SurfaceIsosurface, TiltedPlaneHexagon) {
   for (size_t i = 0; i < s.pointCount(); ++i)
     EXPECT_NEAR(s.points[3 * i] + s.points[3 * i + 1] + s.points[3 * i + 2], 1.5 + 1e-4, 2e-6);
   // (the area at 1.5 + d differs from the hexagon's by O(d^2))
-  EXPECT_NEAR(area(s), 3 * std::sqrt(3.0) / 4, 1e-5);
+  EXPECT_NEAR(surfaceArea(s), 3 * std::sqrt(3.0) / 4, 1e-5);
   expectNoCracks(s, 0, 1);
 }
 
@@ -98,7 +92,7 @@ TEST(SurfaceIsosurface, NativeHexahedraOnTheirSplit) {
   // |(0.5, 0, 1)| = sqrt(1.25) and depth 1.
   const SurfaceMesh s = isosurface(m, nodeValues(m), 0.4);
   for (size_t i = 0; i < s.pointCount(); ++i) EXPECT_NEAR(2 * s.points[3 * i] - s.points[3 * i + 2], 0.4, 1e-6);
-  EXPECT_NEAR(area(s), std::sqrt(1.25), 1e-5);
+  EXPECT_NEAR(surfaceArea(s), std::sqrt(1.25), 1e-5);
   expectNoCracks(s, 0, 1);
 }
 
