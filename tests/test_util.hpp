@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "tetvr/image.hpp"
@@ -17,6 +18,22 @@ inline std::string derivedDataPath(const std::string& rel) { return std::string(
 inline std::string outputPath(const std::string& name) {
   std::filesystem::create_directories(TETVR_TEST_OUTPUT);
   return std::string(TETVR_TEST_OUTPUT) + "/" + name;
+}
+// A fresh folder for the running test's files: outputPath(area)/<test name>
+// (with its parameter), emptied first.
+inline std::string testFolder(const std::string& area) {
+  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
+  std::filesystem::path d = std::filesystem::path(outputPath(area)) /
+                            (std::string(info->name()) + (info->value_param() ? info->value_param() : ""));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d.string();
+}
+// Writes `text` as dir/name (bytes as given) and returns the path.
+inline std::string putFile(const std::string& dir, const std::string& name, const std::string& text) {
+  const std::string p = dir + "/" + name;
+  std::ofstream(p, std::ios::binary) << text;
+  return p;
 }
 
 // Compares two images; on failure writes NAME.render.npy, NAME.reference.npy and NAME.diff.png.

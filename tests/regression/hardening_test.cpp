@@ -76,19 +76,9 @@ std::string slurp(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), {}};
 }
 
-std::string folder() {
-  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-  fs::path d = fs::path(tetvr::test::outputPath("hardening")) / info->name();
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
+std::string folder() { return tetvr::test::testFolder("hardening"); }
 
-std::string put(const std::string& dir, const std::string& name, const std::string& text) {
-  const std::string p = dir + "/" + name;
-  std::ofstream(p, std::ios::binary) << text;
-  return p;
-}
+using tetvr::test::putFile;
 
 const char* kTet =
     "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\"><UnstructuredGrid>\n"
@@ -122,14 +112,14 @@ void expectRefused(const CliRun& r, int code, const std::vector<std::string>& wh
 // forever) or a device: a clear error naming the file, exit 2, no hang.
 TEST(Hardening, SpecialFilesForEveryReader) {
   const std::string d = folder();
-  const std::string tet = put(d, "tet.vtu", kTet);
+  const std::string tet = putFile(d, "tet.vtu", kTet);
   for (const char* name : {"fifo.vtu", "fifo.vtk", "fifo.off", "fifo.pvtu", "fifo.pvd", "fifo.json", "fifo.npy"})
     ASSERT_EQ(::mkfifo((d + "/" + name).c_str(), 0644), 0) << name;
   fs::create_symlink("/dev/zero", d + "/zero.vtu");
-  put(d, "fifo_piece.pvtu", pvtu({"tet.vtu", "fifo.vtu"}));
-  put(d, "zero_piece.pvtu", pvtu({"tet.vtu", "zero.vtu"}));
-  put(d, "fifo_step.pvd", pvd({"tet.vtu", "fifo.vtu"}));
-  put(d, "fifo_index.pvd", pvd({"tet.vtu", "fifo.pvtu"}));
+  putFile(d, "fifo_piece.pvtu", pvtu({"tet.vtu", "fifo.vtu"}));
+  putFile(d, "zero_piece.pvtu", pvtu({"tet.vtu", "zero.vtu"}));
+  putFile(d, "fifo_step.pvd", pvd({"tet.vtu", "fifo.vtu"}));
+  putFile(d, "fifo_index.pvd", pvd({"tet.vtu", "fifo.pvtu"}));
   const std::vector<std::string> o = {"--size", "8x8", "--out", "", "--no-table"};
   auto render = [&](std::vector<std::string> a) {
     a.insert(a.begin(), "render");
@@ -183,7 +173,7 @@ TEST(Hardening, NoWriterOverwritesAnInput) {
   fs::copy_file(mesh, d + "/w.vtu");
   ASSERT_EQ(run({"split", d + "/w.vtu", "--pieces", "3", "--out", d + "/w.pvtu"}).code, 0);
   fs::copy_file(d + "/w.vtu", d + "/f_001.vtu");
-  put(d, "s.pvd", pvd({"w_0.vtu", "w_0.vtu"}));
+  putFile(d, "s.pvd", pvd({"w_0.vtu", "w_0.vtu"}));
   fs::create_symlink("w_2.vtu", d + "/link.npy");
   fs::create_hard_link(d + "/w_1.vtu", d + "/hard.png");
   fs::create_symlink("w_1.vtu", d + "/link_piece.pvtu");
@@ -237,33 +227,33 @@ TEST(Hardening, NoWriterOverwritesAnInput) {
 // Misleading errors of issue 26, now with the true reason and exit code.
 TEST(Hardening, TrueReasons) {
   const std::string d = folder();
-  const std::string tet = put(d, "tet.vtu", kTet);
+  const std::string tet = putFile(d, "tet.vtu", kTet);
   // split to a missing folder: exit 4 (an output that cannot be written), with the OS reason.
   CliRun r = run({"split", tet, "--pieces", "1", "--out", d + "/no/such/folder/t.pvtu"});
   expectRefused(r, 4, {"no/such/folder/", "No such file or directory"}, "split to a missing folder");
   EXPECT_EQ(r.out.find("cannot write file"), std::string::npos) << r.out;
   // A non-numeric timestep names the value, not "several parts at time step 0".
-  put(d, "abc.pvd", "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\"><Collection>\n"
+  putFile(d, "abc.pvd", "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\"><Collection>\n"
                     "<DataSet timestep=\"0\" file=\"tet.vtu\"/><DataSet timestep=\"abc\" file=\"tet.vtu\"/>\n"
                     "</Collection></VTKFile>\n");
   r = run({"render", d + "/abc.pvd", "--size", "8x8", "--out", ""});
   expectRefused(r, 2, {"abc.pvd", "'abc': not a number"}, "non-numeric timestep");
   EXPECT_EQ(r.out.find("several"), std::string::npos) << r.out;
   // An empty piece (as writers emit for an empty partition) does not fail a valid .pvtu.
-  put(d, "empty.vtu", "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\"><UnstructuredGrid>"
+  putFile(d, "empty.vtu", "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\"><UnstructuredGrid>"
                       "<Piece NumberOfPoints=\"0\" NumberOfCells=\"0\"><Points><DataArray type=\"Float64\" "
                       "NumberOfComponents=\"3\" format=\"ascii\"></DataArray></Points><Cells>"
                       "<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\"></DataArray>"
                       "<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\"></DataArray>"
                       "<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\"></DataArray></Cells>"
                       "</Piece></UnstructuredGrid></VTKFile>\n");
-  put(d, "with_empty.pvtu", "<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\"><PUnstructuredGrid>"
+  putFile(d, "with_empty.pvtu", "<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\"><PUnstructuredGrid>"
                             "<PPointData><PDataArray Name=\"temp\"/></PPointData>"
                             "<Piece Source=\"empty.vtu\"/><Piece Source=\"tet.vtu\"/></PUnstructuredGrid></VTKFile>\n");
   r = run({"render", d + "/with_empty.pvtu", "--size", "8x8", "--out", "", "--no-table"});
   EXPECT_EQ(r.code, 0) << r.out;
   // A .pvd that lists itself: a clear error, not an endless expansion.
-  put(d, "self.pvd", "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\"><Collection>\n"
+  putFile(d, "self.pvd", "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\"><Collection>\n"
                      "<DataSet timestep=\"0\" file=\"tet.vtu\"/><DataSet timestep=\"1\" file=\"self.pvd\"/>\n"
                      "</Collection></VTKFile>\n");
   r = run({"render", d + "/self.pvd", "--size", "8x8", "--out", d + "/self.png", "--no-table"});

@@ -21,19 +21,9 @@ namespace {
 namespace fs = std::filesystem;
 
 // A fresh folder per test.
-std::string folder() {
-  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-  fs::path d = fs::path(test::outputPath("pieces")) / (std::string(info->name()) + (info->value_param() ? info->value_param() : ""));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
+std::string folder() { return tetvr::test::testFolder("pieces"); }
 
-std::string put(const std::string& dir, const std::string& name, const std::string& text) {
-  const std::string p = dir + "/" + name;
-  std::ofstream(p, std::ios::binary) << text;
-  return p;
-}
+using tetvr::test::putFile;
 
 struct PieceSpec {
   std::vector<std::array<double, 3>> points;
@@ -124,9 +114,9 @@ void expectRefused(const std::string& path, const std::vector<std::string>& what
 
 TEST(Pieces, TwoGoodPiecesReadAlikeEverywhere) {
   const std::string d = folder();
-  put(d, "a.vtu", piece(first()));
-  put(d, "b.vtu", piece(second()));
-  const std::string p = put(d, "m.pvtu", index({"a.vtu", "b.vtu"}));
+  putFile(d, "a.vtu", piece(first()));
+  putFile(d, "b.vtu", piece(second()));
+  const std::string p = putFile(d, "m.pvtu", index({"a.vtu", "b.vtu"}));
   UnstructuredGrid g = readPvtu(p);
   EXPECT_EQ(g.pointCount(), 5u);  // the three shared points merged by id
   EXPECT_EQ(g.cellCount(), 2u);
@@ -135,10 +125,10 @@ TEST(Pieces, TwoGoodPiecesReadAlikeEverywhere) {
 
 TEST(Pieces, AnEmptyPieceIsSkipped) {
   const std::string d = folder();
-  put(d, "a.vtu", piece(first()));
-  put(d, "e.vtu", piece(PieceSpec{}));  // no points, no cells, no arrays
-  put(d, "b.vtu", piece(second()));
-  const std::string p = put(d, "m.pvtu", index({"a.vtu", "e.vtu", "b.vtu"}));
+  putFile(d, "a.vtu", piece(first()));
+  putFile(d, "e.vtu", piece(PieceSpec{}));  // no points, no cells, no arrays
+  putFile(d, "b.vtu", piece(second()));
+  const std::string p = putFile(d, "m.pvtu", index({"a.vtu", "e.vtu", "b.vtu"}));
   EXPECT_EQ(readPvtu(p).cellCount(), 2u);
   for (int P : {1, 2, 3, 4}) {
     std::vector<size_t> tets(static_cast<size_t>(P));
@@ -153,65 +143,65 @@ TEST(Pieces, AnEmptyPieceIsSkipped) {
     for (size_t n : tets) sum += n;
     EXPECT_EQ(sum, 2u) << "np" << P;
   }
-  const std::string all = put(d, "empty.pvtu", index({"e.vtu"}));
+  const std::string all = putFile(d, "empty.pvtu", index({"e.vtu"}));
   expectRefused(all, {"every piece is empty"});
 }
 
 TEST(Pieces, APieceListedTwiceIsRefused) {
   const std::string d = folder();
-  put(d, "a.vtu", piece(first()));
-  put(d, "b.vtu", piece(second()));
-  expectRefused(put(d, "m.pvtu", index({"a.vtu", "b.vtu", "./a.vtu"})), {"m.pvtu", "'./a.vtu'", "'a.vtu'", "twice"});
+  putFile(d, "a.vtu", piece(first()));
+  putFile(d, "b.vtu", piece(second()));
+  expectRefused(putFile(d, "m.pvtu", index({"a.vtu", "b.vtu", "./a.vtu"})), {"m.pvtu", "'./a.vtu'", "'a.vtu'", "twice"});
   // The same file through a symlink or a hard link.
   fs::create_symlink("b.vtu", d + "/link.vtu");
-  expectRefused(put(d, "s.pvtu", index({"a.vtu", "b.vtu", "link.vtu"})), {"'link.vtu'", "'b.vtu'"});
+  expectRefused(putFile(d, "s.pvtu", index({"a.vtu", "b.vtu", "link.vtu"})), {"'link.vtu'", "'b.vtu'"});
   fs::create_hard_link(d + "/a.vtu", d + "/hard.vtu");
-  expectRefused(put(d, "h.pvtu", index({"hard.vtu", "b.vtu", "a.vtu"})), {"'hard.vtu'", "'a.vtu'"});
+  expectRefused(putFile(d, "h.pvtu", index({"hard.vtu", "b.vtu", "a.vtu"})), {"'hard.vtu'", "'a.vtu'"});
 }
 
 TEST(Pieces, ComponentCountsMustAgree) {
   const std::string d = folder();
-  put(d, "a.vtu", piece(first()));
+  putFile(d, "a.vtu", piece(first()));
   PieceSpec s = second();
   s.velComponents = 2;
-  put(d, "b.vtu", piece(s));
+  putFile(d, "b.vtu", piece(s));
   // Declared in the index: the piece against the index.
-  expectRefused(put(d, "m.pvtu", index({"a.vtu", "b.vtu"})), {"b.vtu", "'vel'", "2 components", "declares 3"});
+  expectRefused(putFile(d, "m.pvtu", index({"a.vtu", "b.vtu"})), {"b.vtu", "'vel'", "2 components", "declares 3"});
   // Not declared: the two pieces against each other (on different ranks at np2, np3).
-  expectRefused(put(d, "u.pvtu", index({"a.vtu", "b.vtu"}, false)), {"a.vtu", "b.vtu", "'vel'", "3 components", "2 in"});
+  expectRefused(putFile(d, "u.pvtu", index({"a.vtu", "b.vtu"}, false)), {"a.vtu", "b.vtu", "'vel'", "3 components", "2 in"});
   // An array one piece lacks.
   PieceSpec n = second();
   n.withVel = false;
-  put(d, "c.vtu", piece(n));
-  expectRefused(put(d, "l.pvtu", index({"a.vtu", "c.vtu"}, false)), {"c.vtu", "lacks point array 'vel'", "a.vtu"});
+  putFile(d, "c.vtu", piece(n));
+  expectRefused(putFile(d, "l.pvtu", index({"a.vtu", "c.vtu"}, false)), {"c.vtu", "lacks point array 'vel'", "a.vtu"});
 }
 
 TEST(Pieces, GlobalIdsAreCheckedOnEveryPath) {
   const std::string d = folder();
-  put(d, "a.vtu", piece(first()));
-  put(d, "b.vtu", piece(second()));
+  putFile(d, "a.vtu", piece(first()));
+  putFile(d, "b.vtu", piece(second()));
   PieceSpec s = second();
   s.ids = {"1", "nan", "3", "4"};
-  put(d, "nan.vtu", piece(s));
-  expectRefused(put(d, "n.pvtu", index({"a.vtu", "nan.vtu"})), {"nan.vtu", "point 1", "global id nan"});
+  putFile(d, "nan.vtu", piece(s));
+  expectRefused(putFile(d, "n.pvtu", index({"a.vtu", "nan.vtu"})), {"nan.vtu", "point 1", "global id nan"});
   s.ids = {"1", "2.5", "3", "4"};
-  put(d, "frac.vtu", piece(s));
-  expectRefused(put(d, "f.pvtu", index({"a.vtu", "frac.vtu"})), {"frac.vtu", "2.5"});
+  putFile(d, "frac.vtu", piece(s));
+  expectRefused(putFile(d, "f.pvtu", index({"a.vtu", "frac.vtu"})), {"frac.vtu", "2.5"});
   // Id 0 on (1, 1, 1) here, on (0, 0, 0) in a.vtu: merging them would move a point and drop a cell.
   s.ids = {"1", "2", "3", "0"};
-  put(d, "clash.vtu", piece(s));
-  expectRefused(put(d, "c.pvtu", index({"a.vtu", "clash.vtu"})),
+  putFile(d, "clash.vtu", piece(s));
+  expectRefused(putFile(d, "c.pvtu", index({"a.vtu", "clash.vtu"})),
                 {"clash.vtu: point 3 has global id 0", "point 0 of", "a.vtu", "other coordinates", "coinciding"});
   // Within one piece too.
   PieceSpec w = first();
   w.ids = {"0", "1", "1", "3"};
-  put(d, "self.vtu", piece(w));
-  expectRefused(put(d, "w.pvtu", index({"self.vtu", "b.vtu"})), {"self.vtu", "global id 1"});
+  putFile(d, "self.vtu", piece(w));
+  expectRefused(putFile(d, "w.pvtu", index({"self.vtu", "b.vtu"})), {"self.vtu", "global id 1"});
   // Some pieces with ids, others without.
   PieceSpec no = second();
   no.withIds = false;
-  put(d, "noids.vtu", piece(no));
-  for (auto& m : {pvtuError(put(d, "x.pvtu", index({"a.vtu", "noids.vtu"}))), shareError(d + "/x.pvtu", 2)})
+  putFile(d, "noids.vtu", piece(no));
+  for (auto& m : {pvtuError(putFile(d, "x.pvtu", index({"a.vtu", "noids.vtu"}))), shareError(d + "/x.pvtu", 2)})
     EXPECT_NE(m.find("global point ids"), std::string::npos) << m;
 }
 
@@ -249,39 +239,39 @@ std::string seriesError(const std::vector<std::string>& files, int P, const std:
 
 TEST(Series, TimestepsAreNumbersAndSorted) {
   const std::string d = folder();
-  auto files = readPvdFiles(put(d, "u.pvd", pvd({"timestep=\"2\" file=\"c.vtu\"", "timestep=\" 0.5 \" file=\"a.vtu\"",
+  auto files = readPvdFiles(putFile(d, "u.pvd", pvd({"timestep=\"2\" file=\"c.vtu\"", "timestep=\" 0.5 \" file=\"a.vtu\"",
                                                   "timestep=\"1e0\" file=\"b.vtu\""})));
   ASSERT_EQ(files.size(), 3u);
   EXPECT_EQ(fs::path(files[0]).filename(), "a.vtu");  // sorted by time, as ParaView plays them
   EXPECT_EQ(fs::path(files[1]).filename(), "b.vtu");
   EXPECT_EQ(fs::path(files[2]).filename(), "c.vtu");
-  files = readPvdFiles(put(d, "none.pvd", pvd({"file=\"z.vtu\"", "file=\"y.vtu\""})));
+  files = readPvdFiles(putFile(d, "none.pvd", pvd({"file=\"z.vtu\"", "file=\"y.vtu\""})));
   EXPECT_EQ(fs::path(files[0]).filename(), "z.vtu");  // no timesteps: document order
-  const std::string bad = pvdError(put(d, "abc.pvd", pvd({"timestep=\"0\" file=\"a.vtu\"", "timestep=\"abc\" file=\"b.vtu\""})));
+  const std::string bad = pvdError(putFile(d, "abc.pvd", pvd({"timestep=\"0\" file=\"a.vtu\"", "timestep=\"abc\" file=\"b.vtu\""})));
   EXPECT_NE(bad.find("abc.pvd"), std::string::npos) << bad;
   EXPECT_NE(bad.find("'abc': not a number"), std::string::npos) << bad;
   EXPECT_EQ(bad.find("several"), std::string::npos) << "not the old 'several parts at time step 0': " << bad;
   for (const char* v : {"nan", "NaN", "inf", "-inf", "1e999"}) {
-    const std::string m = pvdError(put(d, "nan.pvd", pvd({"timestep=\"0\" file=\"a.vtu\"", std::string("timestep=\"") + v + "\" file=\"b.vtu\""})));
+    const std::string m = pvdError(putFile(d, "nan.pvd", pvd({"timestep=\"0\" file=\"a.vtu\"", std::string("timestep=\"") + v + "\" file=\"b.vtu\""})));
     EXPECT_NE(m.find("not a finite number"), std::string::npos) << v << ": " << m;
   }
-  EXPECT_NE(pvdError(put(d, "mixed.pvd", pvd({"timestep=\"0\" file=\"a.vtu\"", "file=\"b.vtu\""}))).find("every one a timestep"),
+  EXPECT_NE(pvdError(putFile(d, "mixed.pvd", pvd({"timestep=\"0\" file=\"a.vtu\"", "file=\"b.vtu\""}))).find("every one a timestep"),
             std::string::npos);
-  const std::string same = pvdError(put(d, "same.pvd", pvd({"timestep=\"1\" file=\"a.vtu\"", "timestep=\"1.0\" file=\"b.vtu\""})));
+  const std::string same = pvdError(putFile(d, "same.pvd", pvd({"timestep=\"1\" file=\"a.vtu\"", "timestep=\"1.0\" file=\"b.vtu\""})));
   EXPECT_NE(same.find("several data sets at time step 1"), std::string::npos) << same;
 }
 
 TEST(Series, EveryStepHoldsTheFirstStepsMeshAndField) {
   const std::string d = folder();
-  const std::string s0 = put(d, "s0.vtu", piece(first()));
+  const std::string s0 = putFile(d, "s0.vtu", piece(first()));
   PieceSpec s = first();
   s.temp = "3 2 1 0";
-  const std::string s1 = put(d, "s1.vtu", piece(s));
+  const std::string s1 = putFile(d, "s1.vtu", piece(s));
   for (int P : {1, 2}) EXPECT_EQ(seriesError({s0, s1, s0}, P), "") << P;
   // A step lacking the field (the first step's default field 'temp').
   PieceSpec other = first();
   other.tempName = "pressure";
-  const std::string nf = put(d, "nofield.vtu", piece(other));
+  const std::string nf = putFile(d, "nofield.vtu", piece(other));
   std::string m = seriesError({s0, nf}, 1);
   EXPECT_NE(m.find("time step 1"), std::string::npos) << m;
   EXPECT_NE(m.find("nofield.vtu"), std::string::npos) << m;
@@ -295,7 +285,7 @@ TEST(Series, EveryStepHoldsTheFirstStepsMeshAndField) {
   for (auto& [name, spec, want] : std::vector<std::tuple<std::string, PieceSpec, std::string>>{
            {"moved.vtu", moved, "moved or in another order"}, {"reordered.vtu", reordered, "moved or in another order"}}) {
     spec.withIds = false;  // a plain file: values go by point index
-    const std::string f = put(d, name, piece(spec));
+    const std::string f = putFile(d, name, piece(spec));
     m = seriesError({s0, f}, 2);
     EXPECT_NE(m.find(name), std::string::npos) << m;
     EXPECT_NE(m.find("s0.vtu"), std::string::npos) << m;
@@ -303,10 +293,10 @@ TEST(Series, EveryStepHoldsTheFirstStepsMeshAndField) {
   }
   // .pvtu steps whose pieces come in another order (each read by another rank at np2).
   PieceSpec b = second();
-  put(d, "a.vtu", piece(first()));
-  put(d, "b.vtu", piece(b));
-  const std::string ab = put(d, "ab.pvtu", index({"a.vtu", "b.vtu"}));
-  const std::string ba = put(d, "ba.pvtu", index({"b.vtu", "a.vtu"}));
+  putFile(d, "a.vtu", piece(first()));
+  putFile(d, "b.vtu", piece(b));
+  const std::string ab = putFile(d, "ab.pvtu", index({"a.vtu", "b.vtu"}));
+  const std::string ba = putFile(d, "ba.pvtu", index({"b.vtu", "a.vtu"}));
   for (int P : {1, 2}) {
     EXPECT_EQ(seriesError({ab, ab}, P), "") << P;
     m = seriesError({ab, ba}, P);
@@ -321,6 +311,6 @@ TEST(Series, EveryStepHoldsTheFirstStepsMeshAndField) {
   extra.withVel = false;
   PieceSpec base = first();
   base.withVel = false;
-  m = seriesError({put(d, "base.vtu", piece(base)), put(d, "extra.vtu", piece(extra))}, 1);
+  m = seriesError({putFile(d, "base.vtu", piece(base)), putFile(d, "extra.vtu", piece(extra))}, 1);
   EXPECT_NE(m.find("5 points here, 4 in the first step"), std::string::npos) << m;
 }
