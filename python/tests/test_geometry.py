@@ -41,6 +41,29 @@ def side_camera(parallel=True):
                         parallel_projection=parallel, parallel_scale=0.75)
 
 
+def plane_x_hits(cam, c):
+    """Each pixel's ray (camera.hpp's rays, built here from the camera's definition) against the plane
+    x = c, for side_camera's views along -x: the distance along the ray and the hit point."""
+    w, h = SIZE
+    pos = np.array(cam.position)
+    d = np.array(cam.focal_point) - pos
+    d /= np.linalg.norm(d)
+    right = np.cross(d, cam.view_up)
+    right /= np.linalg.norm(right)
+    up = np.cross(right, d)
+    i, j = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+    nx, ny = 2 * i / w - 1, 1 - 2 * j / h
+    if cam.parallel_projection:
+        origin = pos + (nx[..., None] * cam.parallel_scale * w / h) * right + (ny[..., None] * cam.parallel_scale) * up
+        dist = np.full((h, w), pos[0] - c)
+        return dist, origin + dist[..., None] * d
+    t = np.tan(np.radians(cam.view_angle) / 2)
+    ray = d + (nx[..., None] * t * w / h) * right + (ny[..., None] * t) * up
+    ray /= np.linalg.norm(ray, axis=-1)[..., None]
+    dist = (c - pos[0]) / ray[..., 0]
+    return dist, pos + dist[..., None] * ray
+
+
 @pytest.fixture(scope="module")
 def renderer():
     return tetvr.Renderer(box(), size=SIZE, threads=2)
@@ -58,22 +81,7 @@ def test_cut_at_a_grid_plane_equals_the_clipped_box(renderer, parallel):
     clipped at x = 0.5, and the surface's colour shows through what is left."""
     cam = side_camera(parallel)
     w, h = SIZE
-    pos = np.array(cam.position)
-    # The distance along each pixel's ray to the plane x = 0.5 (camera.hpp's rays).
-    d = np.array(cam.focal_point) - pos
-    d /= np.linalg.norm(d)
-    right = np.cross(d, cam.view_up)
-    right /= np.linalg.norm(right)
-    up = np.cross(right, d)
-    i, j = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
-    nx, ny = 2 * i / w - 1, 1 - 2 * j / h
-    if parallel:
-        dist = np.full((h, w), pos[0] - 0.5)
-    else:
-        t = np.tan(np.radians(cam.view_angle) / 2)
-        ray = d + (nx[..., None] * t * w / h) * right + (ny[..., None] * t) * up
-        ray /= np.linalg.norm(ray, axis=-1)[..., None]
-        dist = (0.5 - pos[0]) / ray[..., 0]
+    dist, _ = plane_x_hits(cam, 0.5)
     color = np.zeros((h, w, 4), np.float32)
     color[...] = (0.2, 0.4, 0.6, 1.0)
     img = renderer.render(camera=cam, tf=TF, depth_in=dist.astype(np.float32), color_in=color)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import tetvr
-from test_geometry import SIZE, TF, box, side_camera
+from test_geometry import SIZE, TF, box, plane_x_hits, side_camera
 
 
 def test_boundary_of_a_box():
@@ -63,25 +63,7 @@ def test_rasterised_surface_is_the_surface_as_depth_in(parallel):
     iso = tetvr.Surface.isosurface(m, "x", 0.6)
     img = r.render(camera=cam, tf=TF, surfaces=[(iso, flat((0.2, 0.4, 0.6)))])
     w, h = SIZE
-    pos = np.array(cam.position)
-    d = np.array(cam.focal_point) - pos
-    d /= np.linalg.norm(d)
-    right = np.cross(d, cam.view_up)
-    right /= np.linalg.norm(right)
-    up = np.cross(right, d)
-    i, j = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
-    nx, ny = 2 * i / w - 1, 1 - 2 * j / h
-    if parallel:
-        o = pos + (nx[..., None] * cam.parallel_scale * w / h) * right + (ny[..., None] * cam.parallel_scale) * up
-        dist = np.full((h, w), pos[0] - 0.6)
-    else:
-        t = np.tan(np.radians(cam.view_angle) / 2)
-        ray = d + (nx[..., None] * t * w / h) * right + (ny[..., None] * t) * up
-        ray /= np.linalg.norm(ray, axis=-1)[..., None]
-        dist = (0.6 - pos[0]) / ray[..., 0]
-        o = pos + dist[..., None] * ray
-    if parallel:
-        o = o + dist[..., None] * d
+    dist, o = plane_x_hits(cam, 0.6)
     inside = (o[..., 1] > 1e-3) & (o[..., 1] < 1 - 1e-3) & (o[..., 2] > 1e-3) & (o[..., 2] < 1 - 1e-3)
     dist = np.where(inside, dist, np.inf).astype(np.float32)
     color = np.zeros((h, w, 4), np.float32)
